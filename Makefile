@@ -1,0 +1,52 @@
+# fluidplan: every target sets up its own virtual environment on first use.
+# A fresh machine needs only Python >= 3.10 with pip and venv.
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+PIP    := $(PY) -m pip --disable-pip-version-check -q
+DEMO_OUT ?= out/demo
+
+.PHONY: help test test-all lint demo bench figures clean
+
+help:
+	@echo "make test     install into $(VENV) and run the test suite"
+	@echo "make demo     install and plan the bundled demo scenario into $(DEMO_OUT)/"
+	@echo "make lint     ruff over the package and tests"
+	@echo "make bench    benchmarks against peers (pyamg, scipy, scikit-fmm); writes BENCHMARKS.md"
+	@echo "make figures  regenerate the seed-style figures into docs/figures/"
+	@echo "make test-all the suite including slow tests (large maps, long fuzz runs)"
+
+$(PY):
+	$(PYTHON) -m venv $(VENV)
+
+$(VENV)/.installed: pyproject.toml | $(PY)
+	$(PIP) install -e '.[dev]'
+	@touch $@
+
+$(VENV)/.installed-bench: pyproject.toml $(VENV)/.installed
+	$(PIP) install -e '.[dev,bench]'
+	@touch $@
+
+test: $(VENV)/.installed
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: $(VENV)/.installed
+	$(PY) -m pytest -q
+
+lint: $(VENV)/.installed
+	$(BIN)/ruff check fluidplan tests
+
+demo: $(VENV)/.installed
+	$(BIN)/fluidplan run configs/demo.yaml -o $(DEMO_OUT)
+	@echo "demo outputs in $(DEMO_OUT)/: potential.npz paths.csv summary.csv overlay.png"
+
+bench: $(VENV)/.installed-bench
+	$(BIN)/fluidplan bench all --markdown BENCHMARKS.md
+
+figures: $(VENV)/.installed
+	$(PY) -m fluidplan.figures docs/figures
+
+clean:
+	rm -rf out .pytest_cache

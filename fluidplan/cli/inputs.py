@@ -1,0 +1,111 @@
+"""Turning command-line arguments into a problem, shared by solve/run/check/plan."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+from pathlib import Path
+
+from ..api import problem_from_map
+from ..core.potential import estimate_solve_bytes
+from ..core.problem import Endpoint, Problem, SolverOptions
+from ..errors import InputError, ResourceError
+from ..io.csvio import parse_point_arg
+from ..io.maps import load_map
+from ..io.scenario import Scenario, check_point_on_map, load_scenario
+from .report import parse_size
+
+__all__ = ["resolve_problem", "guard_memory", "available_memory", "refuse_overwrite_inputs"]
+
+
+def resolve_problem(map_arg, scenario_arg, goal_arg, *, source_model=None, solver=None,
+                    tol=None) -> tuple[Problem, Scenario | None, Path]:
+    """The problem of ``solve``: a map and/or a scenario, a goal, solver options."""
+    scenario = None
+    if scenario_arg is not None:
+        scenario = load_scenario(scenario_arg)
+        problem = scenario.problem
+        map_path = scenario.map.path
+        if map_arg is not None:
+            other = load_map(map_arg)
+            if other.grid.sha256 != scenario.grid.sha256:
+                raise InputError(f"MAP is not the scenario's map ({scenario.map.path}); give "
+                                 "one or the other", path=map_arg)
+        if goal_arg is not None:
+            xy = parse_point_arg(goal_arg, option="--goal", allow_theta=False)
+            try:
+                col, row = check_point_on_map(problem.grid, problem.frame, xy, "goal")
+            except InputError as exc:
+                raise InputError(exc.message, key="--goal", value=goal_arg) from None
+            problem = replace(problem, sinks=(Endpoint(col, row, -1.0),))
+    else:
+        if map_arg is None:
+            raise InputError("give a MAP (image, ROS YAML or MovingAI .map) or -s SCENARIO")
+        if goal_arg is None:
+            raise InputError("without a scenario, --goal X,Y is required", key="--goal")
+        loaded = load_map(map_arg)
+        xy = parse_point_arg(goal_arg, option="--goal", allow_theta=False)
+        problem = problem_from_map(loaded, xy)
+        map_path = loaded.path
+    kw = {}
+    if solver is not None:
+        kw["method"] = solver
+    if tol is not None:
+        kw["tol"] = tol
+    if kw:
+        try:
+            problem = replace(problem, solver=replace(problem.solver, **kw))
+        except InputError as exc:
+            raise InputError(exc.message, key=f"--{(exc.key or '').split('.')[-1]}",
+                             value=exc.value if exc.has_value else None) from None
+    if source_model is not None:
+        problem = replace(problem, source_model=source_model)
+    return problem, scenario, Path(map_path)
+
+
+def available_memory() -> int | None:
+    """Bytes the kernel says a new allocation can get (MemAvailable), if known."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def guard_memory(problem: Problem, max_memory: str | None) -> int:
+    """Refuse a solve whose memory estimate exceeds the limit, before allocating it."""
+    grid = problem.grid
+    labels = grid.regions
+    n = 0
+    seen = set()
+    for s in problem.sinks:
+        lab = grid.region_of(s.cell)
+        if lab and lab not in seen:
+            seen.add(lab)
+            n += int((labels == lab).sum())
+    need = estimate_solve_bytes(grid.shape, n)
+    limit = parse_size(max_memory) if max_memory else available_memory()
+    if limit is not None and need > limit:
+        src = "--max-memory" if max_memory else "available memory"
+        raise ResourceError(
+            f"solving this map needs about {need / 2**30:.2f} GiB ({n:,} free cells) but the "
+            f"limit is {limit / 2**30:.2f} GiB ({src})", path=grid.source)
+    return need
+
+
+def refuse_overwrite_inputs(outputs, inputs) -> None:
+    """Never overwrite an input with an output (data is never lost)."""
+    ins = {Path(p).resolve() for p in inputs if p is not None}
+    for out in outputs:
+        if out is not None and Path(out).resolve() in ins:
+            raise InputError("output would overwrite an input file", path=out)
+
+
+def solver_opts(problem: Problem) -> SolverOptions:
+    return problem.solver

@@ -1,0 +1,9 @@
+"""``fluidplan plan``."""
+
+import click
+
+
+@click.command("plan")
+def command():
+    """(not yet)"""
+    raise click.UsageError("not built yet")

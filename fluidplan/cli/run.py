@@ -1,0 +1,9 @@
+"""``fluidplan run``."""
+
+import click
+
+
+@click.command("run")
+def command():
+    """(not yet)"""
+    raise click.UsageError("not built yet")

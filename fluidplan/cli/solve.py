@@ -1,0 +1,69 @@
+"""``fluidplan solve``: solve the potential once and save it."""
+
+from __future__ import annotations
+
+import time
+
+import click
+
+from ..api import solve
+from .inputs import guard_memory, refuse_overwrite_inputs, resolve_problem
+from .options import (
+    common,
+    json_option,
+    max_memory_option,
+    quiet_option,
+    scenario_option,
+    solver_options,
+)
+from .report import Progress, emit_json
+
+EPILOG = """\b
+Examples:
+  fluidplan solve map.png --goal 120,40 -o potential.npz
+  fluidplan solve maps/willow.yaml --goal 12.5,30.2          # ROS map: world metres
+  fluidplan solve -s configs/demo.yaml --solver sor --json
+"""
+
+
+@click.command("solve", epilog=EPILOG)
+@click.argument("map_path", metavar="[MAP]", required=False,
+                type=click.Path(dir_okay=False, path_type=str))
+@scenario_option
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
+              default="potential.npz", show_default=True, help="Where to write the potential.")
+@click.option("--goal", metavar="X,Y", default=None,
+              help="The sink, in the map's frame (grid: column,row; ROS: world metres).")
+@solver_options
+@max_memory_option
+@json_option
+@quiet_option
+@common
+def command(map_path, scenario, output, goal, solver, source_model, tol, max_memory, as_json,
+            quiet):
+    """Solve the fluid potential of MAP once and save it to potential.npz.
+
+    MAP is an image (PNG, PGM, ...), a ROS map_server YAML or a MovingAI .map.
+    The goal is a sink draining the fluid that every free cell of its region
+    emits (source model "distributed"), so the potential serves any start.
+    """
+    problem, scen, map_file = resolve_problem(map_path, scenario, goal,
+                                              source_model=source_model, solver=solver, tol=tol)
+    refuse_overwrite_inputs([output], [map_file, scenario, map_path])
+    guard_memory(problem, max_memory)
+    t0 = time.perf_counter()
+    progress = Progress("solving", quiet=quiet or as_json)
+    try:
+        pot = solve(problem, callback=progress)
+    finally:
+        progress.done()
+    meta = pot.save(output, map_path=map_file)
+    if as_json:
+        emit_json({"output": output, **meta, "total_seconds": time.perf_counter() - t0})
+    elif not quiet:
+        h, w = meta["shape"]
+        click.echo(f"{output}: {w} x {h} map, {meta['solved_cells']:,} cells solved "
+                   f"({meta['source_model']} source), {meta['solver']}: "
+                   f"{meta['iterations']} iterations, relative residual "
+                   f"{meta['residual']:.1e}, {meta['seconds']:.2f} s")
+    return 0

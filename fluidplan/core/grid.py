@@ -1,0 +1,241 @@
+"""The occupancy grid, its free regions, and grid <-> world conversion.
+
+Inside the core, arrays are indexed ``[row, col]``; points are ``(x, y)`` in
+the *grid frame* (``x`` = column, ``y`` = row, cell centres at integers,
+origin at the top-left pixel), exactly as in ``SPEC.md``.  The *world frame*
+is ROS map_server's: metres, ``x`` right, ``y`` up, ``origin`` the world pose
+of the lower-left corner of the lower-left pixel.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy import ndimage
+
+from ..errors import InputError, MapError
+
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED"]
+
+FREE = np.uint8(0)
+OCCUPIED = np.uint8(1)
+UNKNOWN = np.uint8(2)
+
+#: 4-connectivity: the free-cell graph of the 5-point Laplacian (DESIGN-NOTES §1).
+FOUR_CONNECTED = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """An occupancy map: each cell free, occupied or unknown.
+
+    Parameters
+    ----------
+    state:
+        ``uint8`` array ``H x W`` of :data:`FREE`, :data:`OCCUPIED`, :data:`UNKNOWN`.
+    unknown_is_free:
+        How unknown cells count for planning (``occupancy.unknown`` in the
+        scenario): ``False`` (the default) makes them obstacles.
+    resolution:
+        Metres per cell, or ``None`` when the map carries no scale.
+    origin:
+        ``(x, y, yaw)`` world pose of the lower-left corner of the lower-left
+        cell, as ROS map_server defines it; yaw in radians.
+    """
+
+    state: np.ndarray
+    unknown_is_free: bool = False
+    resolution: float | None = None
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    source: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        state = np.asarray(self.state)
+        if state.ndim != 2 or state.shape[0] < 1 or state.shape[1] < 1:
+            raise MapError(f"a map must be a non-empty 2D grid, got shape {state.shape}",
+                           path=self.source)
+        if state.dtype != np.uint8:
+            state = state.astype(np.uint8)
+        if state.size and int(state.max()) > 2:
+            raise MapError("cell states must be 0 (free), 1 (occupied) or 2 (unknown)",
+                           path=self.source)
+        state = np.ascontiguousarray(state)
+        state.setflags(write=False)
+        object.__setattr__(self, "state", state)
+        if self.resolution is not None:
+            res = float(self.resolution)
+            if not (math.isfinite(res) and res > 0):
+                raise MapError("resolution must be a positive number", key="resolution",
+                               value=self.resolution, path=self.source)
+            object.__setattr__(self, "resolution", res)
+        origin = tuple(float(v) for v in self.origin)
+        if len(origin) != 3 or not all(math.isfinite(v) for v in origin):
+            raise MapError("origin must be three finite numbers [x, y, yaw]", key="origin",
+                           value=self.origin, path=self.source)
+        object.__setattr__(self, "origin", origin)
+
+    @classmethod
+    def from_free(cls, free: np.ndarray, **kwargs) -> OccupancyGrid:
+        """Build a grid from a boolean mask of free cells (``True`` = free)."""
+        free = np.asarray(free, dtype=bool)
+        return cls(np.where(free, FREE, OCCUPIED).astype(np.uint8), **kwargs)
+
+    # -- basic shape ---------------------------------------------------------
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.state.shape  # type: ignore[return-value]
+
+    @property
+    def height(self) -> int:
+        return self.state.shape[0]
+
+    @property
+    def width(self) -> int:
+        return self.state.shape[1]
+
+    @cached_property
+    def free(self) -> np.ndarray:
+        """Boolean ``H x W``: the cells fluid may occupy (the seed's F, Eq. (9))."""
+        free = self.state == FREE
+        if self.unknown_is_free:
+            free |= self.state == UNKNOWN
+        free.setflags(write=False)
+        return free
+
+    @property
+    def free_fraction(self) -> float:
+        return float(self.free.mean())
+
+    @cached_property
+    def _regions(self) -> tuple[np.ndarray, int]:
+        labels, count = ndimage.label(self.free, structure=FOUR_CONNECTED)
+        labels = labels.astype(np.int32, copy=False)
+        labels.setflags(write=False)
+        return labels, int(count)
+
+    @property
+    def regions(self) -> np.ndarray:
+        """``int32`` labels of the 4-connected free regions: 0 = blocked, 1..n."""
+        return self._regions[0]
+
+    @property
+    def region_count(self) -> int:
+        return self._regions[1]
+
+    def region_of(self, cell: tuple[int, int]) -> int:
+        """Region label of ``cell = (row, col)``; 0 if blocked or off the map."""
+        r, c = cell
+        if not (0 <= r < self.height and 0 <= c < self.width):
+            return 0
+        return int(self.regions[r, c])
+
+    @cached_property
+    def sha256(self) -> str:
+        """SHA-256 of the map *as loaded*: its shape and which cells are free.
+
+        Two files that load to the same free mask (a PNG and its PGM, say) hash
+        the same; a change of threshold that changes a single cell does not.
+        """
+        h = hashlib.sha256()
+        h.update(b"fluidplan-free-mask-v1:")
+        h.update(f"{self.height}x{self.width}:".encode())
+        h.update(np.packbits(self.free, axis=None).tobytes())
+        return h.hexdigest()
+
+    def in_bounds(self, row: int, col: int) -> bool:
+        return 0 <= row < self.height and 0 <= col < self.width
+
+    def with_free(self, free: np.ndarray) -> OccupancyGrid:
+        """A copy whose free cells are ``free`` (e.g. a configuration space)."""
+        state = np.where(free, FREE, np.where(self.state == UNKNOWN, UNKNOWN, OCCUPIED))
+        return OccupancyGrid(state.astype(np.uint8), unknown_is_free=False,
+                             resolution=self.resolution, origin=self.origin, source=self.source)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The coordinate frame user-facing points are given in.
+
+    ``kind`` is ``"grid"`` or ``"world"``.  Grid points are ``(x, y) = (col,
+    row)``; world points are metres.  A cell ``(col, row)`` has its centre at
+    ``origin + R(yaw) @ ((col + 0.5) * res, (H - 1 - row + 0.5) * res)`` in the
+    world frame -- the half cell that peers often forget.
+    """
+
+    kind: str
+    height: int
+    resolution: float | None = None
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("grid", "world"):
+            raise InputError("frame must be 'grid' or 'world'", key="frame", value=self.kind)
+        if self.kind == "world" and self.resolution is None:
+            raise InputError("the world frame needs a resolution (metres per cell)",
+                             key="resolution")
+
+    @classmethod
+    def for_grid(cls, grid: OccupancyGrid, kind: str | None = None) -> Frame:
+        if kind is None:
+            kind = "grid"
+        return cls(kind, grid.height, grid.resolution, grid.origin)
+
+    @property
+    def cell_size(self) -> float:
+        """Frame units per cell: 1 in the grid frame, the resolution in the world frame."""
+        return 1.0 if self.kind == "grid" else float(self.resolution)  # type: ignore[arg-type]
+
+    @property
+    def yaw_degrees(self) -> float:
+        return math.degrees(self.origin[2]) if self.kind == "world" else 0.0
+
+    def to_grid(self, x, y):
+        """Frame coordinates -> continuous grid coordinates ``(col, row)``."""
+        x = np.asarray(x, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        if self.kind == "grid":
+            return x, y
+        ox, oy, yaw = self.origin
+        dx, dy = x - ox, y - oy
+        c, s = math.cos(yaw), math.sin(yaw)
+        lx, ly = c * dx + s * dy, -s * dx + c * dy  # R(-yaw) @ (dx, dy)
+        res = float(self.resolution)  # type: ignore[arg-type]
+        col = lx / res - 0.5
+        row = self.height - 0.5 - ly / res
+        return col, row
+
+    def from_grid(self, col, row):
+        """Continuous grid coordinates ``(col, row)`` -> frame coordinates."""
+        col = np.asarray(col, dtype=np.float64)
+        row = np.asarray(row, dtype=np.float64)
+        if self.kind == "grid":
+            return col, row
+        ox, oy, yaw = self.origin
+        res = float(self.resolution)  # type: ignore[arg-type]
+        lx = (col + 0.5) * res
+        ly = (self.height - 0.5 - row) * res
+        c, s = math.cos(yaw), math.sin(yaw)
+        return ox + c * lx - s * ly, oy + s * lx + c * ly
+
+    def theta_to_grid(self, theta):
+        """Heading in this frame (degrees) -> heading in the grid frame (degrees)."""
+        return np.asarray(theta, dtype=np.float64) - self.yaw_degrees
+
+    def theta_from_grid(self, theta):
+        return np.asarray(theta, dtype=np.float64) + self.yaw_degrees
+
+    def length_from_grid(self, cells):
+        """A length in cells -> a length in frame units."""
+        return np.asarray(cells, dtype=np.float64) * self.cell_size
+
+    def length_to_grid(self, length):
+        return np.asarray(length, dtype=np.float64) / self.cell_size
+
+
+def nearest_cell(col: float, row: float) -> tuple[int, int]:
+    """The cell ``(row, col)`` whose square ``[c-0.5, c+0.5)`` holds the point."""
+    return int(math.floor(row + 0.5)), int(math.floor(col + 0.5))

@@ -1,0 +1,111 @@
+"""The discrete Poisson problem of the fluid model on a masked grid.
+
+Seed Eq. (5)-(8): ``Δφ = -f`` on the free space with ``∂φ/∂n = 0`` on the map
+border and on every obstacle face.  On the grid this is the 5-point Laplacian
+of the 4-connected free-cell graph: a wall face contributes no flux, it simply
+has no edge (DESIGN-NOTES §1).  We solve ``L φ = f`` with the graph Laplacian
+``L = D - W`` (``D`` the degree, ``W`` the adjacency), i.e. ``L = -Δ_h`` with
+``h = 1``, which is symmetric positive semi-definite with the constants of each
+connected region as its null space.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["GridGraph", "grid_graph", "apply_laplacian", "laplacian_matrix"]
+
+
+@dataclass(frozen=True, eq=False)
+class GridGraph:
+    """The 4-connected graph of a set of cells, numbered in row-major order.
+
+    ``index[r, c]`` is the node of cell ``(r, c)`` or ``-1``; ``rows, cols``
+    the cell of each node; ``edges`` an ``(m, 2)`` array of node pairs
+    ``i < j``, each edge once.
+    """
+
+    mask: np.ndarray
+    index: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    edges: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.rows.size)
+
+    def degree(self) -> np.ndarray:
+        return (np.bincount(self.edges[:, 0], minlength=self.n)
+                + np.bincount(self.edges[:, 1], minlength=self.n)).astype(np.float64)
+
+    def scatter(self, values: np.ndarray, fill: float = np.nan) -> np.ndarray:
+        """Node values -> an ``H x W`` array, ``fill`` elsewhere."""
+        out = np.full(self.mask.shape, fill, dtype=np.float64)
+        out[self.rows, self.cols] = values
+        return out
+
+    def gather(self, field: np.ndarray) -> np.ndarray:
+        """An ``H x W`` array -> its node values."""
+        return field[self.rows, self.cols]
+
+
+def grid_graph(mask: np.ndarray) -> GridGraph:
+    """Build the 4-connected graph of the ``True`` cells of ``mask``."""
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    rows, cols = np.nonzero(mask)
+    n = rows.size
+    index_dtype = np.int32 if n < 2**31 - 1 else np.int64
+    index = np.full(mask.shape, -1, dtype=index_dtype)
+    index[rows, cols] = np.arange(n, dtype=index_dtype)
+    h = mask[:, :-1] & mask[:, 1:]
+    v = mask[:-1, :] & mask[1:, :]
+    i = np.concatenate([index[:, :-1][h], index[:-1, :][v]])
+    j = np.concatenate([index[:, 1:][h], index[1:, :][v]])
+    edges = np.stack([i, j], axis=1)
+    return GridGraph(mask=mask, index=index, rows=rows.astype(index_dtype),
+                     cols=cols.astype(index_dtype), edges=edges)
+
+
+def laplacian_matrix(graph: GridGraph, weights: np.ndarray | None = None) -> sp.csr_matrix:
+    """The graph Laplacian ``L = D - W`` as CSR (``-Δ_h``, Eq. (6) with h = 1)."""
+    n = graph.n
+    i, j = graph.edges[:, 0], graph.edges[:, 1]
+    w = np.ones(i.size) if weights is None else np.asarray(weights, dtype=np.float64)
+    deg = np.bincount(i, weights=w, minlength=n) + np.bincount(j, weights=w, minlength=n)
+    rows = np.concatenate([i, j, np.arange(n)])
+    cols = np.concatenate([j, i, np.arange(n)])
+    vals = np.concatenate([-w, -w, deg])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
+
+def apply_laplacian(phi: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``(L φ)`` on the ``True`` cells of ``mask``, straight from the stencil.
+
+    Written independently of :func:`laplacian_matrix` (array shifts, no graph)
+    so it can check a solution: every neighbour inside ``mask`` contributes
+    ``φ(P) - φ(N)``; walls and the border contribute nothing (zero flux, Eq. (8)).
+    Cells outside ``mask`` come back as NaN.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    p = np.where(mask, phi, 0.0)
+    out = np.zeros(mask.shape, dtype=np.float64)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            nb_mask = np.zeros_like(mask)
+            nb_val = np.zeros_like(p)
+            src = [slice(None)] * 2
+            dst = [slice(None)] * 2
+            if shift == 1:
+                src[axis], dst[axis] = slice(1, None), slice(None, -1)
+            else:
+                src[axis], dst[axis] = slice(None, -1), slice(1, None)
+            nb_mask[tuple(dst)] = mask[tuple(src)]
+            nb_val[tuple(dst)] = p[tuple(src)]
+            both = mask & nb_mask
+            out[both] += p[both] - nb_val[both]
+    out[~mask] = np.nan
+    return out

@@ -1,0 +1,191 @@
+"""The fluid model's velocity potential: set up the sources, solve, keep the field.
+
+Seed §1: ``Δφ = -f`` with ``f = +b`` at sources, ``-b`` at sinks (Eq. 5-7),
+zero flux on every wall (Eq. 8), rates summing to zero (Eq. 1-2).  Two source
+models (DESIGN-NOTES §3):
+
+``point``
+    The seed's sources: the given ``sources``, or by default the starts of the
+    robots, sharing the sink's drain equally.
+``distributed``
+    Every free cell of the sink's region emits ``b / |F|`` and the sink drains
+    ``b``.  Eq. (2) holds, every cell has a real flux toward the sink (the flux
+    through a cut is the free area behind it), and no water is stagnant, so a
+    single solve serves starts anywhere.
+
+Only regions that hold a sink are solved; other cells get NaN.  The constant
+of each solved region is fixed by ``φ = 0`` at its strongest sink, so ``φ >= 0``
+and ``|φ(P)|`` (FDC's Eq. (22)) is the potential drop from ``P`` to the goal.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ModelError
+from .grid import Frame, OccupancyGrid
+from .laplacian import grid_graph
+from .problem import Endpoint, Problem, Robot, SolverOptions, check_balance
+from .solvers import SolveInfo, solve_system
+
+__all__ = ["Potential", "solve_potential", "emission", "CONSTANT_RULE", "estimate_solve_bytes"]
+
+CONSTANT_RULE = "phi = 0 at the strongest sink of each solved region"
+
+#: Bytes per free cell a solve needs at its peak (measured; see estimate_solve_bytes).
+BYTES_PER_FREE_CELL = 420
+BYTES_PER_CELL = 40
+
+
+def estimate_solve_bytes(shape: tuple[int, int], n_free: int) -> int:
+    """Peak memory of a solve: graph, multigrid hierarchy, vectors and outputs."""
+    return int(BYTES_PER_FREE_CELL * n_free + BYTES_PER_CELL * shape[0] * shape[1])
+
+
+@dataclass(frozen=True, eq=False)
+class Potential:
+    """A solved potential: ``phi`` on the solved cells of ``grid``, NaN elsewhere."""
+
+    phi: np.ndarray
+    grid: OccupancyGrid
+    frame: Frame
+    sinks: tuple[Endpoint, ...]
+    sources: tuple[Endpoint, ...] = ()
+    source_model: str = "distributed"
+    info: dict = field(default_factory=dict)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.grid.shape
+
+    @property
+    def solved(self) -> np.ndarray:
+        """Cells with a potential: the free cells of the regions holding a sink."""
+        return np.isfinite(self.phi)
+
+    @property
+    def goal_cells(self) -> list[tuple[int, int]]:
+        return [s.cell for s in self.sinks]
+
+    def plan(self, starts, method: str = "streamline", **kwargs):
+        """Trace a path from every start; see :func:`fluidplan.core.descent.plan`."""
+        from .descent import plan as _plan
+
+        return _plan(self, starts, method=method, **kwargs)
+
+
+def _region_sinks(grid: OccupancyGrid, sinks) -> dict[int, list[Endpoint]]:
+    by_region: dict[int, list[Endpoint]] = {}
+    for s in sinks:
+        lab = grid.region_of(s.cell)
+        if lab == 0:
+            raise ModelError("a sink lies on an obstacle or off the map", key="goal",
+                             value=[s.x, s.y])
+        by_region.setdefault(lab, []).append(s)
+    return by_region
+
+
+def emission(problem: Problem) -> tuple[np.ndarray, tuple[Endpoint, ...], dict]:
+    """The source term ``f`` of Eq. (7) on the grid, and the point sources used.
+
+    Returns ``(f, sources, by_region)`` where ``f`` is ``H x W`` (0 off the
+    solved regions) and ``by_region`` maps each solved region label to its sinks.
+    """
+    grid = problem.grid
+    labels = grid.regions
+    by_region = _region_sinks(grid, problem.sinks)
+    f = np.zeros(grid.shape, dtype=np.float64)
+    sources: list[Endpoint] = []
+    if problem.source_model == "distributed":
+        for lab, sinks in by_region.items():
+            mask = labels == lab
+            drain = math.fsum(-s.rate for s in sinks)
+            f[mask] += drain / float(mask.sum())     # b / |F| per cell
+    else:
+        if problem.explicit_sources or problem.sources:
+            sources = list(problem.sources)
+            check_balance(sources, problem.sinks)
+            for s in sources:
+                lab = grid.region_of(s.cell)
+                if lab not in by_region:
+                    raise ModelError("a source lies in a free region that holds no sink; "
+                                     "its fluid could not flow anywhere (Eq. 2 per region)",
+                                     key="sources", value=[s.x, s.y])
+            for lab, sinks in by_region.items():
+                got = math.fsum(s.rate for s in sources if grid.region_of(s.cell) == lab)
+                want = math.fsum(-s.rate for s in sinks)
+                if abs(got - want) > 1e-9 * max(abs(want), 1.0):
+                    raise ModelError(f"in the free region of the sink, sources give {got:g} "
+                                     f"but sinks take {want:g} (Eq. 2 must hold per region)",
+                                     key="sources")
+        else:
+            for lab, sinks in by_region.items():
+                starts = [r for r in problem.robots if grid.region_of(r.cell) == lab]
+                starts = _unique_cells(starts)
+                if not starts:
+                    raise ModelError("source_model: point needs a source in the goal's free "
+                                     "region: give 'sources', or robots/starts that can "
+                                     "reach the goal, or use source_model: distributed",
+                                     key="source_model", value="point")
+                drain = math.fsum(-s.rate for s in sinks)
+                for r in starts:
+                    sources.append(Endpoint(r.x, r.y, drain / len(starts)))
+        for s in sources:
+            f[s.cell] += s.rate
+    for s in problem.sinks:
+        f[s.cell] += s.rate
+    return f, tuple(sources), by_region
+
+
+def _unique_cells(robots: list[Robot]) -> list[Robot]:
+    seen = set()
+    out = []
+    for r in robots:
+        if r.cell not in seen:
+            seen.add(r.cell)
+            out.append(r)
+    return out
+
+
+def solve_potential(problem: Problem, *, solver: SolverOptions | None = None,
+                    callback=None) -> Potential:
+    """Solve the fluid model of ``problem`` (seed §1, §6)."""
+    t0 = time.perf_counter()
+    grid = problem.grid
+    opts = solver or problem.solver
+    f, sources, by_region = emission(problem)
+    labels = grid.regions
+    phi = np.full(grid.shape, np.nan)
+    infos: list[SolveInfo] = []
+    for lab, sinks in sorted(by_region.items()):
+        mask = labels == lab
+        g = grid_graph(mask)
+        fr = g.gather(f)
+        strongest = min(sinks, key=lambda s: s.rate).cell
+        x, info = solve_system(g.rows, g.cols, g.edges, fr, opts, grid_shape=grid.shape,
+                               callback=callback)
+        x -= x[g.index[strongest]]
+        phi[g.rows, g.cols] = x
+        infos.append(info)
+    total = time.perf_counter() - t0
+    main = infos[0]
+    info = {
+        "solver": main.solver if len(infos) == 1 else ",".join(i.solver for i in infos),
+        "requested": opts.method,
+        "iterations": int(max(i.iterations for i in infos)),
+        "residual": float(max(i.residual for i in infos)),
+        "tol": opts.tol,
+        "stop": opts.stop,
+        "mu": opts.mu,
+        "update_norm": main.update_norm,
+        "seconds": total,
+        "regions": [{"label": int(lab), "cells": int((labels == lab).sum()),
+                     **i.as_dict()} for lab, i in zip(sorted(by_region), infos, strict=True)],
+        "constant": CONSTANT_RULE,
+    }
+    return Potential(phi=phi, grid=grid, frame=problem.frame, sinks=tuple(problem.sinks),
+                     sources=sources, source_model=problem.source_model, info=info)

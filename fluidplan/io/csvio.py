@@ -1,0 +1,121 @@
+"""Start lists in, path tables out.
+
+Start CSV: a header naming the columns ``x,y[,theta][,name]`` (any order),
+then one start per line in the scenario's frame.  Non-numeric values,
+missing columns and duplicate names are errors that give the line number.
+Starts off the map or on an obstacle are *not* errors: the planner gives
+them a status and plans every other start.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+from ..core.grid import Frame
+from ..core.problem import Robot
+from ..errors import StartsError
+from .yamlio import read_text
+
+__all__ = ["read_starts", "parse_starts_text", "parse_point_arg", "START_COLUMNS"]
+
+START_COLUMNS = ("x", "y", "theta", "name")
+
+
+def _number(text: str, column: str, line: int, path) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise StartsError(f"column {column!r} is not a number", path=path, line=line,
+                          value=text) from None
+    if not math.isfinite(v):
+        raise StartsError(f"column {column!r} must be finite", path=path, line=line,
+                          value=text)
+    return v
+
+
+def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
+                      prefix: str = "start") -> list[Robot]:
+    """Parse start-CSV text into point robots in grid coordinates."""
+    rows = list(csv.reader(io.StringIO(text)))
+    # line numbers: csv.reader consumes one physical line per row for our simple files
+    numbered = [(i + 1, r) for i, r in enumerate(rows) if any(c.strip() for c in r)]
+    if not numbered:
+        raise StartsError("start list is empty (expected a header x,y[,theta][,name])",
+                          path=path)
+    header_line, header = numbered[0]
+    cols = [c.strip().lower() for c in header]
+    for c in cols:
+        if c not in START_COLUMNS:
+            hint = " (is the header line missing?)" if _looks_numeric(c) else ""
+            raise StartsError(f"unknown column {c!r}; columns are x,y[,theta][,name]{hint}",
+                              path=path, line=header_line)
+    if len(set(cols)) != len(cols):
+        raise StartsError("a column is named twice in the header", path=path, line=header_line)
+    for need in ("x", "y"):
+        if need not in cols:
+            raise StartsError(f"missing column {need!r}; columns are x,y[,theta][,name]",
+                              path=path, line=header_line)
+    index = {c: i for i, c in enumerate(cols)}
+    names: dict[str, int] = {}
+    taken = set(taken)
+    out: list[Robot] = []
+    for n, (line, row) in enumerate(numbered[1:], start=1):
+        if len(row) != len(cols):
+            raise StartsError(f"expected {len(cols)} values ({','.join(cols)}), found "
+                              f"{len(row)}", path=path, line=line)
+        x = _number(row[index["x"]].strip(), "x", line, path)
+        y = _number(row[index["y"]].strip(), "y", line, path)
+        theta = None
+        if "theta" in index and row[index["theta"]].strip():
+            theta = float(frame.theta_to_grid(
+                _number(row[index["theta"]].strip(), "theta", line, path)))
+        name = row[index["name"]].strip() if "name" in index else ""
+        if not name:
+            name = f"{prefix}{n}"
+        if name in names:
+            raise StartsError(f"duplicate start name {name!r} (first on line {names[name]})",
+                              path=path, line=line, value=name)
+        if name in taken:
+            raise StartsError(f"start name {name!r} is already a robot's name", path=path,
+                              line=line, value=name)
+        names[name] = line
+        col, rowc = frame.to_grid(x, y)
+        out.append(Robot(name=name, x=float(col), y=float(rowc), theta=theta))
+    return out
+
+
+def _looks_numeric(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def read_starts(path: str | Path, frame: Frame, *, taken=()) -> list[Robot]:
+    """Read a start CSV file (see the module docstring)."""
+    path = Path(path)
+    text = read_text(path, StartsError, "start list")
+    return parse_starts_text(text, frame, path=path, taken=taken)
+
+
+def parse_point_arg(text: str, *, option: str, allow_theta: bool) -> tuple[float, ...]:
+    """Parse ``X,Y`` or ``X,Y,THETA`` from the command line."""
+    parts = [p.strip() for p in text.split(",")]
+    sizes = (2, 3) if allow_theta else (2,)
+    form = "X,Y[,THETA]" if allow_theta else "X,Y"
+    if len(parts) not in sizes:
+        raise StartsError(f"{option} must be {form}", value=text)
+    vals = []
+    for p in parts:
+        try:
+            v = float(p)
+        except ValueError:
+            raise StartsError(f"{option} must be {form} with numbers", value=text) from None
+        if not math.isfinite(v):
+            raise StartsError(f"{option} values must be finite", value=text)
+        vals.append(v)
+    return tuple(vals)

@@ -1,0 +1,399 @@
+"""Scenario YAML, version 1 (SPEC.md), read strictly.
+
+Unknown keys, wrong types, out-of-range or non-finite numbers, and goals,
+sinks, sources or robot starts off the map or on an obstacle are refused;
+every error names the file, the key path and its line.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..core.grid import Frame, nearest_cell
+from ..core.problem import (
+    PLANNERS,
+    SOLVERS,
+    SOURCE_MODELS,
+    Endpoint,
+    PlannerOptions,
+    Problem,
+    Robot,
+    Shape,
+    SolverOptions,
+    SpeedOptions,
+    check_balance,
+)
+from ..errors import InputError, MapError, ScenarioError
+from .csvio import read_starts
+from .maps import MAP_MODES, LoadedMap, OccupancyOptions, load_map
+from .yamlio import YamlDoc, load_yaml
+
+__all__ = ["Scenario", "load_scenario", "check_point_on_map"]
+
+TOP_KEYS = ("version", "map", "frame", "resolution", "origin", "occupancy", "goal", "sinks",
+            "sources", "source_model", "solver", "planner", "speed", "robots", "starts")
+OCCUPANCY_KEYS = ("negate", "occupied_thresh", "free_thresh", "unknown", "mode")
+SOLVER_KEYS = ("method", "tol", "omega", "max_iter", "levels", "stop", "mu")
+PLANNER_KEYS = ("method", "rho", "tighten", "max_steps")
+SPEED_KEYS = ("alpha", "min", "max", "accel")
+ROBOT_KEYS = ("name", "start", "shape")
+ENDPOINT_KEYS = ("at", "rate")
+SHAPE_KEYS = {"rectangle": ("type", "length", "width"), "polygon": ("type", "points"),
+              "circle": ("type", "radius")}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A scenario as loaded: the problem, the map it came from, and its point starts."""
+
+    path: Path
+    problem: Problem
+    map: LoadedMap
+    starts: tuple[Robot, ...] = ()
+    starts_path: Path | None = None
+    data: dict = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def grid(self):
+        return self.problem.grid
+
+    @property
+    def frame(self) -> Frame:
+        return self.problem.frame
+
+    @property
+    def all_starts(self) -> tuple[Robot, ...]:
+        """Robots first, then the point starts of ``starts:``."""
+        return self.problem.robots + self.starts
+
+
+class _Reader:
+    """Typed access to a YAML document that reports errors with key path and line."""
+
+    def __init__(self, doc: YamlDoc) -> None:
+        self.doc = doc
+
+    def fail(self, message: str, key=(), value: Any = ..., cls=ScenarioError):
+        kw = {} if value is ... else {"value": value}
+        return self.doc.error(cls, message, tuple(key), **kw)
+
+    def mapping(self, value, key, allowed) -> dict:
+        if not isinstance(value, dict):
+            raise self.fail("must be a mapping of keys", key, value)
+        for k in value:
+            if k not in allowed:
+                raise self.fail(f"unknown key {k!r}; allowed: {', '.join(allowed)}",
+                                tuple(key) + (k,))
+        return value
+
+    def number(self, value, key, *, positive=False, lo=None, hi=None, integer=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail("must be a number", key, value)
+        if integer and not (isinstance(value, int) or float(value).is_integer()):
+            raise self.fail("must be an integer", key, value)
+        v = float(value)
+        if not math.isfinite(v):
+            raise self.fail("must be a finite number", key, value)
+        if positive and v <= 0:
+            raise self.fail("must be positive", key, value)
+        if lo is not None and v < lo:
+            raise self.fail(f"must be at least {lo:g}", key, value)
+        if hi is not None and v > hi:
+            raise self.fail(f"must be at most {hi:g}", key, value)
+        return int(v) if integer else v
+
+    def boolean(self, value, key) -> bool:
+        if isinstance(value, bool):
+            return value
+        if value in (0, 1) and not isinstance(value, float):
+            return bool(value)
+        raise self.fail("must be true or false", key, value)
+
+    def choice(self, value, key, choices) -> str:
+        if not isinstance(value, str) or value not in choices:
+            raise self.fail(f"must be one of {', '.join(choices)}", key, value)
+        return value
+
+    def point(self, value, key, *, allow_theta=False) -> tuple[float, ...]:
+        sizes = (2, 3) if allow_theta else (2,)
+        form = "[x, y] or [x, y, theta]" if allow_theta else "[x, y]"
+        if not isinstance(value, list) or len(value) not in sizes:
+            raise self.fail(f"must be a point {form}", key, value)
+        return tuple(self.number(v, tuple(key) + (i,)) for i, v in enumerate(value))
+
+
+def check_point_on_map(grid, frame: Frame, xy, what: str) -> tuple[float, float]:
+    """Convert a frame point to grid coordinates; raise if it is off the map or blocked."""
+    col, row = (float(v) for v in frame.to_grid(xy[0], xy[1]))
+    r, c = nearest_cell(col, row)
+    if not grid.in_bounds(r, c):
+        raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
+                         value=list(xy))
+    if not grid.free[r, c]:
+        raise InputError(f"{what} lies on an obstacle (cell col={c}, row={r})",
+                         value=list(xy))
+    return col, row
+
+
+def _shape(rd: _Reader, value, key, cell_size: float) -> Shape:
+    if not isinstance(value, dict):
+        raise rd.fail("must be a mapping with a 'type'", key, value)
+    kind = value.get("type")
+    if kind not in SHAPE_KEYS:
+        raise rd.fail("must be rectangle, polygon or circle", tuple(key) + ("type",), kind)
+    rd.mapping(value, key, SHAPE_KEYS[kind])
+    for k in SHAPE_KEYS[kind][1:]:
+        if k not in value:
+            raise rd.fail(f"a {kind} needs {k!r}", key)
+    try:
+        if kind == "rectangle":
+            shape = Shape("rectangle",
+                          length=rd.number(value["length"], tuple(key) + ("length",),
+                                           positive=True),
+                          width=rd.number(value["width"], tuple(key) + ("width",),
+                                          positive=True))
+        elif kind == "circle":
+            shape = Shape("circle", radius=rd.number(value["radius"], tuple(key) + ("radius",),
+                                                     positive=True))
+        else:
+            pts = value["points"]
+            if not isinstance(pts, list):
+                raise rd.fail("must be a list of [x, y] points", tuple(key) + ("points",), pts)
+            pts = [rd.point(p, tuple(key) + ("points", i)) for i, p in enumerate(pts)]
+            shape = Shape("polygon", points=pts)
+    except ScenarioError:
+        raise
+    except InputError as exc:  # a rule of Shape itself (simple polygon, area...)
+        sub = (exc.key or "").removeprefix("shape").lstrip(".")
+        where = tuple(key) + tuple(p for p in sub.split(".") if p)
+        raise rd.fail(exc.message, where, exc.value if exc.has_value else ...) from None
+    return shape.scaled(1.0 / cell_size)
+
+
+def _endpoints(rd: _Reader, value, key, grid, frame, sign: int) -> list[Endpoint]:
+    if not isinstance(value, list) or not value:
+        raise rd.fail("must be a non-empty list of {at: [x, y], rate: r}", key, value)
+    out = []
+    for i, item in enumerate(value):
+        k = tuple(key) + (i,)
+        rd.mapping(item, k, ENDPOINT_KEYS)
+        if "at" not in item:
+            raise rd.fail("needs 'at: [x, y]'", k)
+        xy = rd.point(item["at"], k + ("at",))
+        rate = rd.number(item.get("rate", 1.0), k + ("rate",))
+        if rate == 0:
+            raise rd.fail("rate must not be zero", k + ("rate",), rate)
+        if sign > 0 and rate < 0:
+            raise rd.fail("a source's rate must be positive", k + ("rate",), rate)
+        col, row = _on_map(rd, grid, frame, xy, k + ("at",), "point")
+        out.append(Endpoint(col, row, sign * abs(rate)))
+    return out
+
+
+def _on_map(rd: _Reader, grid, frame, xy, key, what):
+    try:
+        return check_point_on_map(grid, frame, xy, what)
+    except InputError as exc:
+        raise rd.fail(exc.message, key, list(xy)) from None
+
+
+def _load_map_for(rd: _Reader, data: dict, base: Path) -> tuple[LoadedMap, Frame]:
+    if "map" not in data:
+        raise rd.fail("missing required key 'map'")
+    if not isinstance(data["map"], str) or not data["map"].strip():
+        raise rd.fail("must be a path to the map file", ("map",), data["map"])
+    map_path = Path(data["map"])
+    if not map_path.is_absolute():
+        map_path = base / map_path
+    occ = rd.mapping(data.get("occupancy", {}) or {}, ("occupancy",), OCCUPANCY_KEYS)
+    overrides: dict[str, Any] = {}
+    for k in ("occupied_thresh", "free_thresh"):
+        if k in occ:
+            overrides[k] = rd.number(occ[k], ("occupancy", k), lo=0.0, hi=1.0)
+    if "negate" in occ:
+        overrides["negate"] = rd.boolean(occ["negate"], ("occupancy", "negate"))
+    if "mode" in occ:
+        overrides["mode"] = rd.choice(occ["mode"], ("occupancy", "mode"), MAP_MODES)
+    if "unknown" in occ:
+        overrides["unknown_is_free"] = (
+            rd.choice(occ["unknown"], ("occupancy", "unknown"), ("obstacle", "free")) == "free")
+    ft = overrides.get("free_thresh")
+    ot = overrides.get("occupied_thresh")
+    if ft is not None and ot is not None and ft > ot:
+        raise rd.fail("free_thresh must not exceed occupied_thresh",
+                      ("occupancy", "free_thresh"), ft)
+
+    kind_is_ros = map_path.suffix.lower() in (".yaml", ".yml")
+    resolution = origin = None
+    if "resolution" in data:
+        if kind_is_ros:
+            raise rd.fail("a ROS map brings its own resolution; remove this key",
+                          ("resolution",))
+        resolution = rd.number(data["resolution"], ("resolution",), positive=True)
+    if "origin" in data:
+        if kind_is_ros:
+            raise rd.fail("a ROS map brings its own origin; remove this key", ("origin",))
+        o = data["origin"]
+        if not isinstance(o, list) or len(o) != 3:
+            raise rd.fail("must be [x, y, yaw]", ("origin",), o)
+        origin = tuple(rd.number(v, ("origin", i)) for i, v in enumerate(o))
+    try:
+        loaded = load_map(map_path, OccupancyOptions(), overrides=overrides,
+                          resolution=resolution, origin=origin or (0.0, 0.0, 0.0))
+    except MapError as exc:
+        if exc.path is None:
+            exc.at(path=map_path)
+        raise
+    frame_kind = loaded.default_frame
+    if "frame" in data:
+        frame_kind = rd.choice(data["frame"], ("frame",), ("grid", "world"))
+    if frame_kind == "world" and loaded.grid.resolution is None:
+        raise rd.fail("frame: world on a plain image needs 'resolution' (metres per cell)",
+                      ("frame",), "world")
+    return loaded, Frame.for_grid(loaded.grid, frame_kind)
+
+
+def _options(rd: _Reader, data: dict):
+    solver = rd.mapping(data.get("solver", {}) or {}, ("solver",), SOLVER_KEYS)
+    kw: dict[str, Any] = {}
+    if "method" in solver:
+        kw["method"] = rd.choice(solver["method"], ("solver", "method"), SOLVERS)
+    if "tol" in solver:
+        kw["tol"] = rd.number(solver["tol"], ("solver", "tol"), positive=True, hi=0.5)
+    if "omega" in solver:
+        kw["omega"] = rd.number(solver["omega"], ("solver", "omega"), positive=True)
+        if not kw["omega"] < 2:
+            raise rd.fail("must lie strictly between 0 and 2", ("solver", "omega"),
+                          kw["omega"])
+    for k in ("max_iter", "levels"):
+        if k in solver:
+            kw[k] = rd.number(solver[k], ("solver", k), integer=True, lo=1)
+    if "stop" in solver:
+        kw["stop"] = rd.choice(solver["stop"], ("solver", "stop"), ("residual", "update"))
+    if "mu" in solver:
+        kw["mu"] = rd.number(solver["mu"], ("solver", "mu"), positive=True)
+    solver_opts = SolverOptions(**kw)
+
+    planner = rd.mapping(data.get("planner", {}) or {}, ("planner",), PLANNER_KEYS)
+    kw = {}
+    if "method" in planner:
+        kw["method"] = rd.choice(planner["method"], ("planner", "method"), PLANNERS)
+    if "rho" in planner:
+        kw["rho"] = rd.number(planner["rho"], ("planner", "rho"), positive=True)
+    if "tighten" in planner:
+        kw["tighten"] = rd.boolean(planner["tighten"], ("planner", "tighten"))
+    if "max_steps" in planner:
+        kw["max_steps"] = rd.number(planner["max_steps"], ("planner", "max_steps"),
+                                    integer=True, lo=1)
+    planner_opts = PlannerOptions(**kw)
+
+    speed = rd.mapping(data.get("speed", {}) or {}, ("speed",), SPEED_KEYS)
+    kw = {k: rd.number(speed[k], ("speed", k), positive=True) for k in SPEED_KEYS if k in speed}
+    if kw.get("min", 0.05) > kw.get("max", 1.0):
+        raise rd.fail("speed.min must not exceed speed.max", ("speed", "min"), kw.get("min"))
+    speed_opts = SpeedOptions(**kw)
+    return solver_opts, planner_opts, speed_opts
+
+
+def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
+    robots_raw = data.get("robots", []) or []
+    if not isinstance(robots_raw, list):
+        raise rd.fail("must be a list of robots", ("robots",), robots_raw)
+    robots: list[Robot] = []
+    names: dict[str, int] = {}
+    for i, item in enumerate(robots_raw):
+        k = ("robots", i)
+        rd.mapping(item, k, ROBOT_KEYS)
+        name = item.get("name", f"robot{i + 1}")
+        if not isinstance(name, str) or not name.strip() or "," in name or "\n" in name:
+            raise rd.fail("must be a non-empty name without commas", k + ("name",), name)
+        if name in names:
+            raise rd.fail(f"duplicate robot name {name!r} (also robots[{names[name]}])",
+                          k + ("name",), name)
+        names[name] = i
+        if "start" not in item:
+            raise rd.fail("a robot needs 'start: [x, y]' or '[x, y, theta]'", k)
+        start = rd.point(item["start"], k + ("start",), allow_theta=True)
+        col, row = _on_map(rd, grid, frame, start[:2], k + ("start",), "start")
+        theta = None
+        if len(start) == 3:
+            theta = float(frame.theta_to_grid(start[2]))
+        shape = None
+        if "shape" in item and item["shape"] is not None:
+            shape = _shape(rd, item["shape"], k + ("shape",), frame.cell_size)
+        robots.append(Robot(name=name, x=col, y=row, theta=theta, shape=shape))
+    return robots
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a version-1 scenario; the map is loaded with it."""
+    path = Path(path)
+    doc = load_yaml(path, ScenarioError, "scenario")
+    rd = _Reader(doc)
+    data = doc.data
+    if not isinstance(data, dict):
+        raise rd.fail("a scenario must be a mapping of keys", (), type(data).__name__)
+    rd.mapping(data, (), TOP_KEYS)
+    if "version" not in data:
+        raise rd.fail("missing required key 'version' (this reader knows version 1)")
+    if data["version"] != 1 or isinstance(data["version"], bool):
+        raise rd.fail("unsupported scenario version; this reader knows version 1",
+                      ("version",), data["version"])
+    loaded, frame = _load_map_for(rd, data, path.parent)
+    grid = loaded.grid
+
+    if "goal" in data and "sinks" in data:
+        raise rd.fail("give either 'goal' or 'sinks', not both", ("sinks",))
+    if "goal" in data:
+        xy = rd.point(data["goal"], ("goal",))
+        col, row = _on_map(rd, grid, frame, xy, ("goal",), "goal")
+        sinks = [Endpoint(col, row, -1.0)]
+    elif "sinks" in data:
+        sinks = _endpoints(rd, data["sinks"], ("sinks",), grid, frame, -1)
+    else:
+        raise rd.fail("missing 'goal: [x, y]' (or 'sinks:')")
+
+    model = "distributed"
+    if "source_model" in data:
+        model = rd.choice(data["source_model"], ("source_model",), SOURCE_MODELS)
+    sources: list[Endpoint] = []
+    if "sources" in data:
+        if model == "distributed":
+            raise rd.fail("source_model: distributed spreads the sources over every free "
+                          "cell; 'sources' applies to source_model: point", ("sources",))
+        sources = _endpoints(rd, data["sources"], ("sources",), grid, frame, +1)
+        try:
+            check_balance(sources, sinks)
+        except InputError as exc:
+            raise rd.fail(exc.message, ("sources",)) from None
+
+    solver_opts, planner_opts, speed_opts = _options(rd, data)
+    robots = _robots(rd, data, grid, frame)
+
+    starts: tuple[Robot, ...] = ()
+    starts_path = None
+    if "starts" in data:
+        value = data["starts"]
+        if isinstance(value, str):
+            starts_path = Path(value)
+            if not starts_path.is_absolute():
+                starts_path = path.parent / starts_path
+            starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots)))
+        else:
+            raise rd.fail("must be the path of a CSV file with columns x,y[,theta][,name]",
+                          ("starts",), value)
+
+    try:
+        problem = Problem(grid=grid, frame=frame, sinks=tuple(sinks), sources=tuple(sources),
+                          source_model=model, solver=solver_opts, planner=planner_opts,
+                          speed=speed_opts, robots=tuple(robots),
+                          explicit_sources="sources" in data)
+    except InputError as exc:
+        raise rd.fail(exc.message, tuple((exc.key or "").split(".")) if exc.key else ()) \
+            from None
+    return Scenario(path=path, problem=problem, map=loaded, starts=starts,
+                    starts_path=starts_path, data=data)
+

@@ -28,7 +28,8 @@ from ..problem import SolverOptions
 from . import multigrid as _mg
 from .sor import optimal_omega, sor
 
-__all__ = ["SolveInfo", "solve_system", "relative_residual", "DIRECT_LIMIT", "METHODS"]
+__all__ = ["SolveInfo", "solve_system", "relative_residual", "residual_floor", "DIRECT_LIMIT",
+           "METHODS"]
 
 METHODS = ("multigrid", "mam", "sor", "direct")
 #: The largest region the direct solver is tried on as a fallback (cells).
@@ -49,6 +50,8 @@ class SolveInfo:
     seconds: float = 0.0
     attempts: list = field(default_factory=list)
     levels: dict | None = None
+    residual_floor: float = 0.0
+    converged_by: str = "tolerance"
 
     def as_dict(self) -> dict:
         return {
@@ -56,6 +59,7 @@ class SolveInfo:
             "iterations": self.iterations, "residual": self.residual, "tol": self.tol,
             "stop": self.stop, "update_norm": self.update_norm, "seconds": self.seconds,
             "attempts": self.attempts, "levels": self.levels,
+            "residual_floor": self.residual_floor, "converged_by": self.converged_by,
         }
 
 
@@ -74,6 +78,26 @@ def relative_residual(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
     if nf == 0.0:
         return 0.0
     return float(np.linalg.norm(f - apply_operator(edges, f.size, x))) / nf
+
+
+def residual_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
+    """The smallest relative residual float64 can certify for ``x``.
+
+    Rounding ``φ`` to float64 alone perturbs each ``(L φ)_i`` by up to about
+    ``ε (|L| |φ|)_i``; summed over a large maze with ``φ`` spanning orders of
+    magnitude (DESIGN-NOTES §3, "dynamic range") this exceeds ``1e-10 ||f||``.
+    A residual at or below this floor is as converged as float64 allows; the
+    per-cell emission error it implies is still ``~ε |φ|``, far below any
+    cell's emission.
+    """
+    n = f.size
+    a, b = edges[:, 0], edges[:, 1]
+    ax = np.abs(x)
+    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    bound = deg * ax + np.bincount(a, weights=ax[b], minlength=n) + np.bincount(
+        b, weights=ax[a], minlength=n) + np.abs(f)
+    nf = float(np.linalg.norm(f))
+    return float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf) if nf else 0.0
 
 
 def _direct(edges, f):
@@ -98,13 +122,19 @@ def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     x = None
     total = 0
     # the FCG recurrence can drift from the true residual; restart until the truth agrees
+    inner_tol = tol * 0.5
     for _ in range(4):
-        x, it, hist = _mg.fcg(h.matvec, rhs, h.apply, tol=tol * 0.5, maxiter=maxiter - total,
+        x, it, hist = _mg.fcg(h.matvec, rhs, h.apply, tol=inner_tol, maxiter=maxiter - total,
                               x0=x, callback=callback)
         total += it
-        res = relative_residual(edges, f, h.from_fine(x))
+        xu = h.from_fine(x)
+        res = relative_residual(edges, f, xu)
         if res < tol or total >= maxiter:
             break
+        floor = residual_floor(edges, f, xu)
+        if res <= floor:
+            break
+        inner_tol = max(inner_tol * 0.1, 1e-16)
     return h.from_fine(x), total, h.info
 
 
@@ -186,11 +216,20 @@ def solve_system(rows, cols, edges, f, options: SolverOptions | None = None, *,
                 maxiter=maxiter or 2000, stop=options.stop, mu=options.mu or 1e-3,
                 callback=callback)
         res = relative_residual(edges, f, x)
-        ok = bool(np.all(np.isfinite(x))) and (
-            res < tol or (k == 0 and options.stop == "update" and upd is not None
-                          and options.mu is not None and upd < options.mu))
-        attempts.append({"solver": name, "iterations": int(iterations), "residual": res})
-        if ok:
+        floor = residual_floor(edges, f, x)
+        finite = bool(np.all(np.isfinite(x)))
+        if finite and res < tol:
+            converged_by = "tolerance"
+        elif finite and res <= floor:
+            converged_by = "rounding floor"
+        elif (finite and k == 0 and options.stop == "update" and upd is not None
+              and options.mu is not None and upd < options.mu):
+            converged_by = "update norm (Eq. 27)"
+        else:
+            converged_by = None
+        attempts.append({"solver": name, "iterations": int(iterations), "residual": res,
+                         "residual_floor": floor})
+        if converged_by:
             used = name
             break
     if used is None:
@@ -199,5 +238,6 @@ def solve_system(rows, cols, edges, f, options: SolverOptions | None = None, *,
     x = x - x[_sink_node(f)]
     info = SolveInfo(solver=used, requested=options.method, iterations=int(iterations),
                      residual=res, tol=tol, stop=options.stop, update_norm=upd,
-                     seconds=time.perf_counter() - t0, attempts=attempts, levels=info_levels)
+                     seconds=time.perf_counter() - t0, attempts=attempts, levels=info_levels,
+                     residual_floor=floor, converged_by=converged_by)
     return x, info

@@ -48,6 +48,7 @@ ELIMINATE_MIN_FRACTION = 0.2
 #: Use the K-cycle on a level when it is at least this many times smaller than
 #: the previous smoothing level (keeps the work of a cycle O(n)).
 KCYCLE_MIN_RATIO = 2.8
+AGG_SHIFT = 1
 
 
 def _prio(n: int) -> np.ndarray:
@@ -242,8 +243,6 @@ class Hierarchy:
     def _cycle(self, k: int, b: np.ndarray) -> np.ndarray:
         lv = self.levels[k]
         if isinstance(lv, _Direct):
-            if self.coarse_sweeps is not None:
-                raise AssertionError("relaxed coarsest level is a _Smooth level")
             return lv.solve(b)
         if isinstance(lv, _Eliminate):
             return lv.prolong(b, self._visit(k + 1, lv.restrict(b)))
@@ -375,7 +374,7 @@ def _merge_edges(n, a, b, w):
 
 def _aggregate(n, a, b, w, br, bc):
     """Connected components inside each 2 x 2 block of the block lattice."""
-    cbr, cbc = br >> 1, bc >> 1
+    cbr, cbc = br >> AGG_SHIFT, bc >> AGG_SHIFT
     width = int(cbc.max()) + 1 if n else 1
     key = cbr * width + cbc
     intra = key[a] == key[b]

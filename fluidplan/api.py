@@ -48,6 +48,21 @@ class Potential(_core_potential.Potential):
     def save(self, path, *, map_path=None, extra=None) -> dict:
         return save_potential(path, self, map_path=map_path, extra=extra)
 
+    def plan(self, starts, method: str = "shortest", **kwargs):
+        """Paths from ``starts``: :class:`Robot` (grid frame) or ``(x, y[, theta])`` tuples
+        in this potential's frame (world metres for a ROS map).  See
+        :func:`fluidplan.core.descent.plan` for the options."""
+        robots = []
+        for i, s in enumerate(starts):
+            if isinstance(s, Robot):
+                robots.append(s)
+                continue
+            vals = tuple(float(v) for v in s)
+            col, row = self.frame.to_grid(vals[0], vals[1])
+            theta = float(self.frame.theta_to_grid(vals[2])) if len(vals) > 2 else None
+            robots.append(Robot(name=f"start{i + 1}", x=float(col), y=float(row), theta=theta))
+        return super().plan(robots, method=method, **kwargs)
+
 
 def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
                      source_model: str = "distributed", solver: SolverOptions | None = None,

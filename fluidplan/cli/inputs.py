@@ -109,3 +109,26 @@ def refuse_overwrite_inputs(outputs, inputs) -> None:
 
 def solver_opts(problem: Problem) -> SolverOptions:
     return problem.solver
+
+
+def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
+    """Every start to plan: the scenario's robots and starts, ``--starts`` and ``--start``."""
+    from ..core.problem import Robot
+    from ..io.csvio import read_starts
+
+    starts = list(scenario.all_starts) if scenario is not None else []
+    taken = {r.name for r in starts}
+    if starts_file is not None:
+        extra = read_starts(starts_file, frame, taken=taken)
+        starts.extend(extra)
+        taken |= {r.name for r in extra}
+    for n, text in enumerate(start_args or (), start=1):
+        vals = parse_point_arg(text, option="--start", allow_theta=True)
+        col, row = frame.to_grid(vals[0], vals[1])
+        theta = float(frame.theta_to_grid(vals[2])) if len(vals) > 2 else None
+        name = f"{prefix}{n}"
+        while name in taken:
+            name += "_"
+        taken.add(name)
+        starts.append(Robot(name=name, x=float(col), y=float(row), theta=theta))
+    return starts

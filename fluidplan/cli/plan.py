@@ -1,9 +1,73 @@
-"""``fluidplan plan``."""
+"""``fluidplan plan --reuse potential.npz``: trace paths from any number of starts."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
 
 import click
 
+from ..api import Potential
+from ..errors import InputError
+from ..io.scenario import load_scenario
+from .inputs import collect_starts, refuse_overwrite_inputs
+from .options import common, json_option, planner_option, quiet_option, scenario_option
+from .outputs import write_plan_outputs
 
-@click.command("plan")
-def command():
-    """(not yet)"""
-    raise click.UsageError("not built yet")
+EPILOG = """\b
+Examples:
+  fluidplan plan --reuse potential.npz --start 10,20 --start 200,40,90 -o out/
+  fluidplan plan --reuse potential.npz --starts starts.csv -o out/ --overlay out/overlay.png
+  fluidplan plan --reuse potential.npz -s configs/demo.yaml --method fdc --json
+"""
+
+
+@click.command("plan", epilog=EPILOG)
+@click.option("--reuse", "potential_path", required=True,
+              type=click.Path(dir_okay=False, path_type=str),
+              help="A potential.npz written by 'fluidplan solve' or 'fluidplan run'.")
+@scenario_option
+@click.option("--start", "start_args", multiple=True, metavar="X,Y[,THETA]",
+              help="A start in the map's frame; repeatable.")
+@click.option("--starts", "starts_file", type=click.Path(dir_okay=False, path_type=str),
+              default=None, help="CSV of starts with a header: x,y[,theta][,name].")
+@planner_option
+@click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
+              default="out", show_default=True,
+              help="Folder for paths.csv and summary.csv.")
+@click.option("--overlay", type=click.Path(dir_okay=False, path_type=str), default=None,
+              help="Also draw the map, potential and paths into this PNG.")
+@json_option
+@quiet_option
+@common
+def command(potential_path, scenario, start_args, starts_file, method, outdir, overlay, as_json,
+            quiet):
+    """Trace a path from every start down a saved potential, without solving again.
+
+    Starts come from --start, --starts and the scenario's robots and starts.
+    Exit 0 when every path reached its goal, 3 when some did not (summary.csv
+    says why: unreachable, start_blocked, stuck, no_feasible_pose).
+    """
+    t0 = time.perf_counter()
+    pot = Potential.load(potential_path)
+    scen = None
+    if scenario is not None:
+        scen = load_scenario(scenario)
+        if scen.grid.sha256 != pot.meta["map_sha256"]:
+            raise InputError(f"the potential was solved on another map than the scenario's "
+                             f"({scen.map.path}); solve it again", path=potential_path)
+        frame = scen.frame
+    else:
+        frame = pot.frame
+    starts = collect_starts(frame, scen, start_args, starts_file)
+    if not starts:
+        raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "
+                         "with robots or starts")
+    out = Path(outdir)
+    refuse_overwrite_inputs([out / "paths.csv", out / "summary.csv", overlay],
+                            [potential_path, scenario, starts_file])
+    planner = scen.problem.planner if scen is not None else None
+    speed = scen.problem.speed if scen is not None else None
+    return write_plan_outputs(pot, starts, frame, out, method=method, planner=planner,
+                              speed=speed, overlay=overlay, as_json=as_json, quiet=quiet,
+                              t0=t0)

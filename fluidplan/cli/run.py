@@ -1,9 +1,60 @@
-"""``fluidplan run``."""
+"""``fluidplan run SCENARIO``: solve, plan and draw in one."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
 
 import click
 
+from ..api import solve
+from ..errors import InputError
+from ..io.scenario import load_scenario
+from .inputs import guard_memory, refuse_overwrite_inputs
+from .options import common, json_option, max_memory_option, quiet_option
+from .outputs import write_plan_outputs
+from .report import Progress
 
-@click.command("run")
-def command():
-    """(not yet)"""
-    raise click.UsageError("not built yet")
+EPILOG = """\b
+Examples:
+  fluidplan run configs/demo.yaml -o out/
+  fluidplan run configs/demo.yaml -o out/ --json | jq .reached
+"""
+
+
+@click.command("run", epilog=EPILOG)
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=str))
+@click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
+              default="out", show_default=True,
+              help="Folder for potential.npz, paths.csv, summary.csv and overlay.png.")
+@max_memory_option
+@json_option
+@quiet_option
+@common
+def command(scenario, outdir, max_memory, as_json, quiet):
+    """Solve the scenario's potential, plan every robot and start, draw the overlay.
+
+    Writes OUTDIR/potential.npz, paths.csv, summary.csv and overlay.png.  Exit 0
+    when every path reached its goal, 3 when some did not.
+    """
+    t0 = time.perf_counter()
+    scen = load_scenario(scenario)
+    starts = list(scen.all_starts)
+    if not starts:
+        raise InputError("the scenario has no robots and no starts to plan", path=scenario,
+                         key="robots")
+    out = Path(outdir)
+    targets = [out / n for n in ("potential.npz", "paths.csv", "summary.csv", "overlay.png")]
+    refuse_overwrite_inputs(targets, [scenario, scen.map.path, scen.starts_path])
+    problem = scen.problem
+    guard_memory(problem, max_memory)
+    progress = Progress("solving", quiet=quiet or as_json)
+    try:
+        pot = solve(problem, callback=progress)
+    finally:
+        progress.done()
+    pot.save(out / "potential.npz", map_path=scen.map.path)
+    return write_plan_outputs(pot, starts, scen.frame, out, planner=problem.planner,
+                              speed=problem.speed, overlay=out / "overlay.png",
+                              as_json=as_json, quiet=quiet, t0=t0,
+                              extra_outputs={"potential": str(out / "potential.npz")})

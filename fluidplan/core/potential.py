@@ -71,7 +71,7 @@ class Potential:
     def goal_cells(self) -> list[tuple[int, int]]:
         return [s.cell for s in self.sinks]
 
-    def plan(self, starts, method: str = "streamline", **kwargs):
+    def plan(self, starts, method: str = "shortest", **kwargs):
         """Trace a path from every start; see :func:`fluidplan.core.descent.plan`."""
         from .descent import plan as _plan
 

@@ -23,7 +23,7 @@ __all__ = [
 
 SOURCE_MODELS = ("point", "distributed")
 SOLVERS = ("auto", "multigrid", "mam", "sor", "direct")
-PLANNERS = ("sfm", "fdc", "streamline")
+PLANNERS = ("shortest", "sfm", "fdc", "streamline")
 
 
 @dataclass(frozen=True)
@@ -271,7 +271,7 @@ class SolverOptions:
 class PlannerOptions:
     """How to trace paths (scenario ``planner:``)."""
 
-    method: str = "streamline"
+    method: str = "shortest"
     rho: float = 3.0                # Eq. (22): epsilon = |phi(P)| / (rho M)
     tighten: bool = True            # pull the traced path taut inside its corridor
     max_steps: int | None = None

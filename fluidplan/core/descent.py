@@ -1,0 +1,791 @@
+"""Tracing paths down the potential: SFM, FDC, streamlines, escape, tightening.
+
+One solved potential serves any number of starts (seed §4 "reuse").
+
+``sfm``  the Steepest Falling Method, Eq. (19)-(21): from ``P`` step to the
+         8-neighbour ``N`` maximising ``g(P, N) = ξ (φ(P) - φ(N))`` with
+         ``ξ = 1`` for axis and ``1/√2`` for diagonal moves.  SFM is
+         memoryless, so its successor of every cell is computed once,
+         vectorised, and all starts walk the pointer field together.
+``fdc``  SFM plus the Flow Direction Correction, Eq. (22)-(24): when the best
+         two candidates differ by less than ``ε = |φ(P)| / (ρ M)``, stretch
+         each candidate's line in its own direction and compare again, at
+         most ``⌊M/16⌋`` stretches.  ``φ = 0`` at the sink, so ``|φ(P)|`` is
+         the potential drop from ``P`` to the goal.
+``shortest`` the shortest of all descending paths.  Theorem 2: every path
+         along which φ falls (Property 4, the set Υ) loses the same potential,
+         so "the shortest path in Υ is the one that uses fewest steps"; the
+         seed approximates it with SFM/FDC because searching Υ "is not
+         economical".  Υ is a DAG, so one Dijkstra from the sink over the
+         downhill moves finds it exactly for every cell at once; the successor
+         of a cell is its downhill neighbour on that shortest descent.
+``streamline``  beyond the seed: the flow ``-∇φ`` (bilinear on the cell
+         centres, zero normal flux at walls) traced in continuous space with
+         half-cell midpoint (RK2) steps; any step that would touch a blocked
+         cell, climb, or stall is replaced by an SFM step.
+
+Every method uses the seed's flat-region escape (Property 2): with no lower
+neighbour, widen the comparison ring by ring (octile distance, no corner
+cutting) until a lower cell is found, and go there.  A diagonal move always
+needs both side cells free.  Every path may then be *tightened*: vertices are
+removed while the straight segment that replaces them touches no blocked cell
+(the path is pulled taut inside its own corridor, keeping its homotopy).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from .geometry import obstacles, segments_valid
+from .problem import Robot, SpeedOptions
+from .speed import reference_gradient, speed_profile
+
+__all__ = ["Path", "plan", "DescentField", "STATUSES", "REACHED", "UNREACHABLE",
+           "START_BLOCKED", "STUCK", "NO_FEASIBLE_POSE"]
+
+REACHED = "reached"
+UNREACHABLE = "unreachable"
+START_BLOCKED = "start_blocked"
+STUCK = "stuck"
+NO_FEASIBLE_POSE = "no_feasible_pose"
+STATUSES = (REACHED, UNREACHABLE, START_BLOCKED, STUCK, NO_FEASIBLE_POSE)
+
+SQRT1_2 = 1.0 / math.sqrt(2.0)
+# the 8 moves (dr, dc) and their distance factor ξ of Eq. (21); axis moves first so that
+# ties go to the shorter step
+MOVES = np.array([(0, 1), (-1, 0), (0, -1), (1, 0), (-1, 1), (-1, -1), (1, -1), (1, 1)])
+XI = np.array([1.0, 1.0, 1.0, 1.0, SQRT1_2, SQRT1_2, SQRT1_2, SQRT1_2])
+STEP_LEN = 1.0 / XI
+#: Starts are traced in batches of this many (bounds the history arrays).
+BATCH = 4096
+
+
+@dataclass(eq=False)
+class Path:
+    """One start's result: status, poses, and the profile along them.
+
+    Poses are in the grid frame (``x`` = column, ``y`` = row, cells);
+    ``theta`` in degrees, counter-clockwise on screen.  An unreached start has
+    a single pose (its start) or none.
+    """
+
+    name: str
+    status: str
+    x: np.ndarray
+    y: np.ndarray
+    theta: np.ndarray
+    phi: np.ndarray
+    speed: np.ndarray
+    time: np.ndarray
+    start: tuple[float, float]
+    goal: tuple[float, float] | None = None
+    seconds: float = 0.0
+    min_clearance: float = math.nan
+    fallbacks: int = 0
+    method: str = "sfm"
+    shape: object = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def reached(self) -> bool:
+        return self.status == REACHED
+
+    @property
+    def steps(self) -> int:
+        return int(self.x.size)
+
+    def length(self) -> float:
+        """Length of the polyline in cells."""
+        if self.x.size < 2:
+            return 0.0
+        return float(np.hypot(np.diff(self.x), np.diff(self.y)).sum())
+
+    def clearance(self) -> float:
+        """Smallest distance (cells) from a pose to the edge of an occupied cell."""
+        return self.min_clearance
+
+    def turning(self) -> float:
+        """Total absolute heading change along the path, in degrees (smoothness)."""
+        if self.x.size < 3:
+            return 0.0
+        dx, dy = np.diff(self.x), np.diff(self.y)
+        keep = np.hypot(dx, dy) > 1e-12
+        ang = np.arctan2(-dy[keep], dx[keep])
+        if ang.size < 2:
+            return 0.0
+        d = np.diff(ang)
+        d = (d + np.pi) % (2 * np.pi) - np.pi
+        return float(np.degrees(np.abs(d).sum()))
+
+
+class DescentField:
+    """Everything the tracers share for one potential: φ, masks, successors."""
+
+    def __init__(self, phi: np.ndarray, sinks: list[tuple[int, int]]) -> None:
+        self.phi = phi
+        self.shape = phi.shape
+        self.solved = np.isfinite(phi)
+        self.h, self.w = phi.shape
+        self.M = max(self.h, self.w)
+        self.phi_inf = np.where(self.solved, phi, np.inf)
+        self._obs = None
+        scale = float(np.nanmax(np.abs(phi))) if self.solved.any() else 1.0
+        # below this a difference of φ is rounding noise, not flow (DESIGN-NOTES §3)
+        self.delta = 64.0 * np.finfo(np.float64).eps * max(scale, 1e-300)
+        self.sink = np.zeros(self.shape, dtype=bool)
+        for r, c in sinks:
+            self.sink[r, c] = True
+        self._succ: np.ndarray | None = None
+        self._shortest: np.ndarray | None = None
+        self._escape: dict[int, list[int]] = {}
+        self._g_ref: float | None = None
+
+    # -- neighbour tables ---------------------------------------------------------------
+    def neighbour_drops(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """``g(P, N)`` of Eq. (20) for the 8 moves at each cell; ``-inf`` if not allowed.
+
+        A move is allowed onto a solved cell; a diagonal move also needs both
+        side cells solved (no corner cutting).
+        """
+        p = self.phi_inf
+        h, w = self.shape
+        here = p[rows, cols]
+        out = np.full((rows.size, 8), -np.inf)
+        for k, (dr, dc) in enumerate(MOVES):
+            rr, cc = rows + dr, cols + dc
+            ok = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+            rr_c, cc_c = np.clip(rr, 0, h - 1), np.clip(cc, 0, w - 1)
+            ok &= self.solved[rr_c, cc_c]
+            if dr and dc:
+                ok &= self.solved[np.clip(rows + dr, 0, h - 1), cols]
+                ok &= self.solved[rows, np.clip(cols + dc, 0, w - 1)]
+            g = XI[k] * (here - p[rr_c, cc_c])                # Eq. (20)-(21)
+            out[:, k] = np.where(ok, g, -np.inf)
+        return out
+
+    @property
+    def succ(self) -> np.ndarray:
+        """SFM successor (flat index) of every cell; -1 = none (sink, blocked, or flat)."""
+        if self._succ is None:
+            rows, cols = np.nonzero(self.solved)
+            g = self.neighbour_drops(rows, cols)
+            best = np.argmax(g, axis=1)                        # Eq. (19)
+            gbest = g[np.arange(rows.size), best]
+            succ = np.full(self.h * self.w, -1, dtype=np.int64)
+            ok = gbest > self.delta
+            nr = rows + MOVES[best, 0]
+            nc = cols + MOVES[best, 1]
+            flat = rows * self.w + cols
+            succ[flat[ok]] = (nr * self.w + nc)[ok]
+            succ[np.flatnonzero(self.sink.ravel())] = -1
+            self._succ = succ
+        return self._succ
+
+    @property
+    def shortest_succ(self) -> np.ndarray:
+        """Successor on the shortest descending path (Theorem 2); -1 = none."""
+        if self._shortest is None:
+            h, w = self.shape
+            rows, cols = np.nonzero(self.solved)
+            g = self.neighbour_drops(rows, cols)
+            flat = rows * w + cols
+            down = g > self.delta                                   # Property 4: φ falls
+            nb = (rows[:, None] + MOVES[None, :, 0]) * w + cols[:, None] + MOVES[None, :, 1]
+            src, k = np.nonzero(down)
+            # edges N -> P (uphill) so that one search from the sinks gives every cell
+            graph = sp.csr_matrix((STEP_LEN[k], (nb[src, k], flat[src])), shape=(h * w, h * w))
+            sinks = np.flatnonzero(self.sink.ravel())
+            dist = dijkstra(graph, directed=True, indices=sinks, min_only=True)
+            cost = np.where(down, dist[np.where(down, nb, 0)] + STEP_LEN[None, :], np.inf)
+            best = np.argmin(cost, axis=1)
+            ok = np.isfinite(cost[np.arange(rows.size), best])
+            succ = np.full(h * w, -1, dtype=np.int64)
+            succ[flat[ok]] = nb[np.arange(rows.size), best][ok]
+            succ[sinks] = -1
+            self._shortest = succ
+            self.descent_length = dist
+        return self._shortest
+
+    @property
+    def obs(self):
+        """Blocked features of the solved cells (for exact segment checks)."""
+        if self._obs is None:
+            self._obs = obstacles(self.solved)
+        return self._obs
+
+    @property
+    def g_ref(self) -> float:
+        if self._g_ref is None:
+            self._g_ref = reference_gradient(self.phi)
+        return self._g_ref
+
+    def is_sink(self, flat: np.ndarray) -> np.ndarray:
+        return self.sink.ravel()[flat]
+
+    # -- Property 2: the escape from flat regions --------------------------------------------
+    def escape_route(self, flat: int) -> list[int] | None:
+        """Cells from ``flat`` (exclusive) to the nearest cell lower by more than noise.
+
+        Rings are widened in octile distance through solved cells, diagonal
+        moves only between free side cells; ``None`` if nothing lower is
+        reachable (cannot happen in a region that holds the sink).
+        """
+        if flat in self._escape:
+            return self._escape[flat]
+        h, w = self.shape
+        r0, c0 = divmod(flat, w)
+        level = self.phi_inf[r0, c0] - self.delta
+        dist = {flat: 0.0}
+        prev: dict[int, int] = {}
+        heap = [(0.0, flat)]
+        target = None
+        while heap:
+            d, cur = heapq.heappop(heap)
+            if d > dist.get(cur, math.inf):
+                continue
+            r, c = divmod(cur, w)
+            if cur != flat and (self.phi_inf[r, c] < level or self.sink[r, c]):
+                target = cur
+                break
+            for (dr, dc), step in zip(MOVES, STEP_LEN, strict=True):
+                rr, cc = r + dr, c + dc
+                if not (0 <= rr < h and 0 <= cc < w and self.solved[rr, cc]):
+                    continue
+                if dr and dc and not (self.solved[r + dr, c] and self.solved[r, c + dc]):
+                    continue
+                nxt = rr * w + cc
+                nd = d + step
+                if nd < dist.get(nxt, math.inf):
+                    dist[nxt] = nd
+                    prev[nxt] = cur
+                    heapq.heappush(heap, (nd, nxt))
+        if target is None:
+            self._escape[flat] = None
+            return None
+        route = [target]
+        while prev[route[-1]] != flat:
+            route.append(prev[route[-1]])
+        route.reverse()
+        self._escape[flat] = route
+        return route
+
+    # -- FDC, Eq. (22)-(24) --------------------------------------------------------------------
+    def fdc_next(self, flat: np.ndarray, rho: float) -> np.ndarray:
+        """The FDC successor of each cell in ``flat`` (-1 where SFM has none)."""
+        h, w = self.shape
+        rows, cols = np.divmod(flat, w)
+        g = self.neighbour_drops(rows, cols)
+        best = np.argmax(g, axis=1)
+        gbest = g[np.arange(flat.size), best]
+        out = np.where(gbest > self.delta, (rows + MOVES[best, 0]) * w + cols + MOVES[best, 1],
+                       -1)
+        eps = np.abs(self.phi_inf[rows, cols]) / (rho * self.M)          # Eq. (22)
+        order = np.sort(g, axis=1)
+        g2 = order[:, -2]
+        ambiguous = (gbest > self.delta) & np.isfinite(g2) & (g2 > self.delta) & (
+            gbest - g2 <= eps)
+        idx = np.flatnonzero(ambiguous)
+        if idx.size == 0:
+            return out
+        kmax = max(self.M // 16, 1)
+        gi = g[idx]
+        cand = gi >= (gbest[idx] - eps[idx])[:, None]                   # two or more lines
+        cand &= gi > self.delta
+        ri, ci = rows[idx], cols[idx]
+        here = self.phi_inf[ri, ci]
+        alive = cand.copy()
+        last = np.where(cand, gi, -np.inf)
+        decided = np.zeros(idx.size, dtype=bool)
+        choice = best[idx].copy()
+        for k in range(2, kmax + 1):                                     # Eq. (23)-(24)
+            todo = ~decided
+            if not todo.any():
+                break
+            vals = np.full(gi.shape, -np.inf)
+            for m in range(8):
+                col_alive = alive[:, m] & todo
+                if not col_alive.any():
+                    continue
+                dr, dc = MOVES[m]
+                rr, cc = ri + k * dr, ci + k * dc
+                pr, pc = ri + (k - 1) * dr, ci + (k - 1) * dc
+                inb = (rr >= 0) & (rr < h) & (cc >= 0) & (cc < w)
+                rr_c, cc_c = np.clip(rr, 0, h - 1), np.clip(cc, 0, w - 1)
+                ok = inb & self.solved[rr_c, cc_c]
+                if dr and dc:
+                    ok &= self.solved[np.clip(pr + dr, 0, h - 1), np.clip(pc, 0, w - 1)]
+                    ok &= self.solved[np.clip(pr, 0, h - 1), np.clip(pc + dc, 0, w - 1)]
+                ok &= col_alive
+                v = XI[m] * (here - self.phi_inf[rr_c, cc_c])
+                vals[:, m] = np.where(ok, v, -np.inf)
+                alive[:, m] &= ok | ~todo
+            live = np.isfinite(vals) & todo[:, None]
+            last = np.where(live, vals, last)
+            nlive = live.sum(axis=1)
+            srt = np.sort(np.where(live, vals, -np.inf), axis=1)
+            lead = srt[:, -1] - srt[:, -2]
+            win = todo & (((nlive >= 2) & (lead > eps[idx])) | (nlive == 1))
+            choice = np.where(win, np.argmax(np.where(live, vals, -np.inf), axis=1), choice)
+            decided |= win
+            stop = todo & (nlive == 0)
+            choice = np.where(stop, np.argmax(last, axis=1), choice)
+            decided |= stop
+        undecided = ~decided
+        choice = np.where(undecided, np.argmax(last, axis=1), choice)
+        out[idx] = (ri + MOVES[choice, 0]) * w + ci + MOVES[choice, 1]
+        return out
+
+
+# -- the walkers --------------------------------------------------------------------------
+
+def _walk_cells(field: DescentField, starts: np.ndarray, method: str, rho: float,
+                max_steps: int) -> tuple[list[np.ndarray], list[int], list[bool]]:
+    """Walk cell to cell from each start (flat indices) to a sink.
+
+    Returns per start: the cells visited, the number of escapes used, and
+    whether a sink was reached.
+    """
+    k = starts.size
+    pos = starts.copy()
+    done = field.is_sink(pos)
+    failed = np.zeros(k, dtype=bool)
+    hist = [pos.copy()]
+    jumps: dict[tuple[int, int], list[int]] = {}
+    escapes = np.zeros(k, dtype=np.int64)
+    fdc_cache = np.full(field.h * field.w, -2, dtype=np.int64) if method == "fdc" else None
+    succ = {"sfm": lambda: field.succ, "shortest": lambda: field.shortest_succ,
+            "fdc": lambda: None}[method]()
+    step = 0
+    while not (done | failed).all() and step < max_steps:
+        step += 1
+        active = ~(done | failed)
+        idx = np.flatnonzero(active)
+        cur = pos[idx]
+        if method == "fdc":
+            need = fdc_cache[cur] == -2
+            if need.any():
+                todo = np.unique(cur[need])
+                fdc_cache[todo] = field.fdc_next(todo, rho)
+            nxt = fdc_cache[cur]
+        else:
+            nxt = succ[cur]
+        flat_cells = np.flatnonzero(nxt < 0)
+        for j in flat_cells:  # Property 2 escape: rare, handled one by one
+            route = field.escape_route(int(cur[j]))
+            i = int(idx[j])
+            if route is None:
+                failed[i] = True
+                nxt[j] = cur[j]
+                continue
+            jumps[(i, step)] = route[:-1]
+            escapes[i] += 1
+            nxt[j] = route[-1]
+        pos[idx] = nxt
+        done[idx] = field.is_sink(nxt)
+        row = np.full(k, -1, dtype=np.int64)
+        row[idx] = nxt
+        hist.append(row)
+    failed |= ~done
+    table = np.stack(hist, axis=0)
+    cells = []
+    for i in range(k):
+        col = table[:, i]
+        col = col[col >= 0]
+        if any(key[0] == i for key in jumps):
+            seq: list[int] = [int(col[0])]
+            for s in range(1, col.size):
+                if (i, s) in jumps:
+                    seq.extend(jumps[(i, s)])
+                seq.append(int(col[s]))
+            col = np.asarray(seq, dtype=np.int64)
+        cells.append(col)
+    return cells, escapes.tolist(), (~failed).tolist()
+
+
+def _velocity(field: DescentField) -> tuple[np.ndarray, np.ndarray]:
+    """``-∇φ`` at cell centres: central differences, zero normal flux at walls (Eq. 8, 12)."""
+    p = field.phi_inf
+    s = field.solved
+    c = np.where(s, p, 0.0)
+    pad = np.pad(c, 1)
+    spad = np.pad(s, 1)
+    centre = c
+
+    def side(sl):
+        return np.where(spad[sl], pad[sl], centre)
+
+    east = side((slice(1, -1), slice(2, None)))
+    west = side((slice(1, -1), slice(None, -2)))
+    south = side((slice(2, None), slice(1, -1)))
+    north = side((slice(None, -2), slice(1, -1)))
+    u = np.where(s, -(east - west) / 2.0, 0.0)     # along +col
+    v = np.where(s, -(south - north) / 2.0, 0.0)   # along +row
+    return u, v
+
+
+def _interp(field: DescentField, arr: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Bilinear interpolation of a cell-centre field over solved cells only."""
+    h, w = field.shape
+    x0 = np.floor(x).astype(np.int64)
+    y0 = np.floor(y).astype(np.int64)
+    fx, fy = x - x0, y - y0
+    acc = np.zeros(x.size)
+    wsum = np.zeros(x.size)
+    for dy, dx, wt in ((0, 0, (1 - fx) * (1 - fy)), (0, 1, fx * (1 - fy)),
+                       (1, 0, (1 - fx) * fy), (1, 1, fx * fy)):
+        rr = np.clip(y0 + dy, 0, h - 1)
+        cc = np.clip(x0 + dx, 0, w - 1)
+        ok = field.solved[rr, cc] & (y0 + dy >= 0) & (y0 + dy < h) & (x0 + dx >= 0) & (
+            x0 + dx < w)
+        wt = np.where(ok, wt, 0.0)
+        acc += wt * np.where(ok, arr[rr, cc], 0.0)
+        wsum += wt
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(wsum > 1e-12, acc / wsum, np.nan)
+
+
+def _walk_streamlines(field: DescentField, starts_xy: np.ndarray, max_steps: int,
+                      h_step: float = 0.5):
+    """Trace ``x' = -∇φ`` from each start; returns per start (xs, ys, fallbacks, ok)."""
+    hgt, wid = field.shape
+    u, v = _velocity(field)
+    k = starts_xy.shape[0]
+    x = starts_xy[:, 0].astype(np.float64).copy()
+    y = starts_xy[:, 1].astype(np.float64).copy()
+    done = np.zeros(k, dtype=bool)
+    failed = np.zeros(k, dtype=bool)
+    stall = np.zeros(k, dtype=np.int64)
+    fallbacks = np.zeros(k, dtype=np.int64)
+    xs = [x.copy()]
+    ys = [y.copy()]
+    extra: dict[tuple[int, int], list[tuple[float, float]]] = {}
+    succ = field.succ
+
+    def cell_of(px, py):
+        return np.floor(py + 0.5).astype(np.int64), np.floor(px + 0.5).astype(np.int64)
+
+    r, c = cell_of(x, y)
+    done = field.sink[r, c]
+    step = 0
+    while not (done | failed).all() and step < max_steps:
+        step += 1
+        idx = np.flatnonzero(~(done | failed))
+        px, py = x[idx], y[idx]
+        r, c = cell_of(px, py)
+        phi_here = field.phi_inf[r, c]
+        # midpoint (RK2) step of length h along the normalised flow
+        ux, vy = _interp(field, u, px, py), _interp(field, v, px, py)
+        nrm = np.hypot(ux, vy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mx = px + 0.5 * h_step * ux / nrm
+            my = py + 0.5 * h_step * vy / nrm
+        ux2, vy2 = _interp(field, u, mx, my), _interp(field, v, mx, my)
+        n2 = np.hypot(ux2, vy2)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            nx = px + h_step * ux2 / n2
+            ny = py + h_step * vy2 / n2
+        good = np.isfinite(nx) & np.isfinite(ny) & (nrm > 0) & (n2 > 0)
+        nr, nc = cell_of(np.where(good, nx, px), np.where(good, ny, py))
+        inb = (nr >= 0) & (nr < hgt) & (nc >= 0) & (nc < wid)
+        good &= inb
+        nr_c, nc_c = np.clip(nr, 0, hgt - 1), np.clip(nc, 0, wid - 1)
+        phi_next = field.phi_inf[nr_c, nc_c]
+        same = (nr_c == r) & (nc_c == c)
+        # never climb from cell to cell; do not linger in one cell
+        good &= (phi_next < phi_here) | (same & (stall[idx] < 3))
+        gi = np.flatnonzero(good)
+        if gi.size:
+            ok = segments_valid(field.obs, px[gi], py[gi], nx[gi], ny[gi])
+            good[gi[~ok]] = False
+        # accepted continuous steps
+        acc = idx[good]
+        x[acc], y[acc] = nx[good], ny[good]
+        stall[acc] = np.where(same[good], stall[acc] + 1, 0)
+        # SFM fallback: jump to the centre of the SFM successor of the current cell
+        bad = np.flatnonzero(~good)
+        if bad.size:
+            bi = idx[bad]
+            flat = r[bad] * wid + c[bad]
+            nxt = succ[flat]
+            nxt = np.where(field.sink.ravel()[flat], flat, nxt)
+            fallbacks[bi] += 1
+            stall[bi] = 0
+            for j in np.flatnonzero(nxt < 0):  # Property 2 escape: rare
+                i = int(bi[j])
+                route = field.escape_route(int(flat[j]))
+                if route is None:
+                    failed[i] = True
+                    nxt[j] = flat[j]
+                    continue
+                extra[(i, step)] = [(float(q % wid), float(q // wid)) for q in route[:-1]]
+                nxt[j] = route[-1]
+            y[bi] = (nxt // wid).astype(np.float64)
+            x[bi] = (nxt % wid).astype(np.float64)
+        rr, cc = cell_of(x[idx], y[idx])
+        arrived = field.sink[np.clip(rr, 0, hgt - 1), np.clip(cc, 0, wid - 1)]
+        # finish exactly on the sink's cell centre
+        fin = idx[arrived]
+        done[fin] = True
+        row_x = np.full(k, np.nan)
+        row_y = np.full(k, np.nan)
+        row_x[idx], row_y[idx] = x[idx], y[idx]
+        xs.append(row_x)
+        ys.append(row_y)
+        if fin.size:
+            fx = np.full(k, np.nan)
+            fy = np.full(k, np.nan)
+            fr, fc = cell_of(x[fin], y[fin])
+            fx[fin], fy[fin] = fc.astype(float), fr.astype(float)
+            xs.append(fx)
+            ys.append(fy)
+    failed |= ~done
+    tx = np.stack(xs, axis=0)
+    ty = np.stack(ys, axis=0)
+    out = []
+    for i in range(k):
+        cx, cy = tx[:, i], ty[:, i]
+        keep = np.isfinite(cx)
+        cx, cy = cx[keep], cy[keep]
+        if any(key[0] == i for key in extra):
+            # splice escape routes in before the step that jumped
+            steps = np.flatnonzero(keep)
+            px_l: list[float] = []
+            py_l: list[float] = []
+            for sx, sy, s in zip(cx, cy, steps, strict=True):
+                if (i, s) in extra:
+                    for ex_, ey_ in extra[(i, s)]:
+                        px_l.append(ex_)
+                        py_l.append(ey_)
+                px_l.append(float(sx))
+                py_l.append(float(sy))
+            cx, cy = np.asarray(px_l), np.asarray(py_l)
+        # drop repeated points
+        if cx.size > 1:
+            mv = np.concatenate([[True], (np.diff(cx) != 0) | (np.diff(cy) != 0)])
+            cx, cy = cx[mv], cy[mv]
+        out.append((cx, cy, int(fallbacks[i]), not bool(failed[i])))
+    return out
+
+
+# -- tightening -------------------------------------------------------------------------------
+
+def tighten(field: DescentField, xs: list[np.ndarray], ys: list[np.ndarray]
+            ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Pull every path taut inside its corridor by removing vertices.
+
+    Repeatedly, for alternating interior vertices of every path at once, the
+    vertex is dropped when the segment joining its neighbours touches no
+    blocked cell.  The end points never move; each kept segment is a valid
+    straight motion, so the path stays valid and keeps its homotopy.
+    """
+    if not xs:
+        return [], []
+    parts = [_drop_collinear(np.stack([x, y], axis=1)) for x, y in zip(xs, ys, strict=True)]
+    lens = np.array([p.shape[0] for p in parts])
+    cat = np.concatenate(parts, axis=0)
+    pid = np.repeat(np.arange(len(parts)), lens)
+    # a vertex whose test failed is not tried again until a neighbour of it goes
+    stale = np.zeros(cat.shape[0], dtype=bool)
+    parity = 0
+    quiet_rounds = 0
+    while quiet_rounds < 2 and cat.shape[0]:
+        first = np.concatenate([[True], pid[1:] != pid[:-1]])
+        last = np.concatenate([pid[1:] != pid[:-1], [True]])
+        local = np.arange(cat.shape[0]) - np.maximum.accumulate(
+            np.where(first, np.arange(cat.shape[0]), 0))
+        cand = np.flatnonzero(~first & ~last & ((local % 2) == parity) & ~stale)
+        removed = 0
+        if cand.size:
+            a, b = cat[cand - 1], cat[cand + 1]
+            ok = segments_valid(field.obs, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+            stale[cand[~ok]] = True
+            removed = int(ok.sum())
+            if removed:
+                gone = cand[ok]
+                stale[gone - 1] = False
+                stale[gone + 1] = False
+                keep = np.ones(cat.shape[0], dtype=bool)
+                keep[gone] = False
+                cat, pid, stale = cat[keep], pid[keep], stale[keep]
+        quiet_rounds = quiet_rounds + 1 if removed == 0 else 0
+        parity ^= 1
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(pid, minlength=len(parts)))])
+    return ([cat[bounds[i]:bounds[i + 1], 0].copy() for i in range(len(parts))],
+            [cat[bounds[i]:bounds[i + 1], 1].copy() for i in range(len(parts))])
+
+
+def _drop_collinear(p: np.ndarray) -> np.ndarray:
+    """Remove vertices inside straight runs of equal steps (always valid to drop)."""
+    if p.shape[0] < 3:
+        return p
+    d = np.diff(p, axis=0)
+    same = np.all(np.abs(d[1:] - d[:-1]) < 1e-12, axis=1)
+    keep = np.concatenate([[True], ~same, [True]])
+    return p[keep]
+
+
+def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """Insert points so that no step is longer than ``spacing`` (vertices kept)."""
+    if x.size < 2:
+        return x, y
+    seg = np.hypot(np.diff(x), np.diff(y))
+    n = np.maximum(np.ceil(seg / spacing - 1e-9).astype(np.int64), 1)
+    t = np.concatenate([np.arange(m) / m for m in n]) if n.size else np.zeros(0)
+    base = np.repeat(np.arange(seg.size), n)
+    ox = x[base] + t * (x[base + 1] - x[base])
+    oy = y[base] + t * (y[base + 1] - y[base])
+    return np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]])
+
+
+# -- the batch planner ------------------------------------------------------------------------
+
+def clearance_field(solved: np.ndarray) -> np.ndarray:
+    """Distance (cells) from each cell centre to the edge of the nearest blocked cell.
+
+    The map's outside counts as blocked.
+    """
+    from scipy.ndimage import distance_transform_edt
+
+    blocked = np.pad(~solved, 1, constant_values=True)
+    d = distance_transform_edt(~blocked)[1:-1, 1:-1]
+    return np.maximum(d - 0.5, 0.0)
+
+
+def headings(x: np.ndarray, y: np.ndarray, theta0: float | None = None) -> np.ndarray:
+    """Heading (degrees, CCW on screen) of the motion at each pose."""
+    n = x.size
+    th = np.zeros(n)
+    if n >= 2:
+        dx, dy = np.diff(x), np.diff(y)
+        seg = np.degrees(np.arctan2(-dy, dx))
+        th[1:] = seg
+        th[0] = seg[0] if theta0 is None else theta0
+    elif theta0 is not None:
+        th[:] = theta0
+    return th
+
+
+def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
+         tighten_paths: bool = True, speed: SpeedOptions | None = None,
+         max_steps: int | None = None, resample_spacing: float = 1.0) -> list[Path]:
+    """Plan a path from every start down ``potential``.
+
+    ``starts`` holds :class:`~fluidplan.core.problem.Robot` (grid frame) or
+    ``(x, y)`` / ``(x, y, theta)`` tuples.  Every start gets a :class:`Path`
+    with a status; a bad start never stops the others.
+    """
+    t0 = time.perf_counter()
+    speed = speed or SpeedOptions()
+    robots = [_as_robot(s, i) for i, s in enumerate(starts)]
+    phi = potential.phi
+    field = getattr(potential, "_field", None)
+    if field is None:
+        field = DescentField(phi, potential.goal_cells)
+        try:
+            object.__setattr__(potential, "_field", field)
+        except (AttributeError, TypeError):
+            pass
+    h, w = field.shape
+    results: list[Path | None] = [None] * len(robots)
+    todo = []
+    for i, rb in enumerate(robots):
+        r, c = rb.cell
+        if not (0 <= r < h and 0 <= c < w) or not potential.grid.free[r, c]:
+            results[i] = _unreached(rb, START_BLOCKED, method)
+        elif not field.solved[r, c]:
+            results[i] = _unreached(rb, UNREACHABLE, method)
+        else:
+            todo.append(i)
+    steps_cap = max_steps or 4 * int(field.solved.sum()) + 16
+    frame = getattr(potential, "frame", None)
+    cell_size = frame.cell_size if frame is not None else 1.0
+    clear = None
+    if method not in ("sfm", "fdc", "streamline", "shortest"):
+        raise ValueError(f"unknown method {method!r}")
+    for b0 in range(0, len(todo), BATCH):
+        batch = todo[b0:b0 + BATCH]
+        tb = time.perf_counter()
+        if method == "streamline":
+            sxy = np.array([[robots[i].x, robots[i].y] for i in batch], dtype=np.float64)
+            traced = _walk_streamlines(field, sxy, 2 * steps_cap)
+            xs = [t[0] for t in traced]
+            ys = [t[1] for t in traced]
+            fb = [t[2] for t in traced]
+            ok = [t[3] for t in traced]
+        else:
+            cells = np.array([robots[i].cell[0] * w + robots[i].cell[1] for i in batch],
+                             dtype=np.int64)
+            seqs, fb, ok = _walk_cells(field, cells, method, rho, steps_cap)
+            xs = [(s % w).astype(np.float64) for s in seqs]
+            ys = [(s // w).astype(np.float64) for s in seqs]
+            # a path starts at the start itself, which may lie off its cell centre
+            for j, i in enumerate(batch):
+                if xs[j][0] != robots[i].x or ys[j][0] != robots[i].y:
+                    xs[j] = np.concatenate([[robots[i].x], xs[j]])
+                    ys[j] = np.concatenate([[robots[i].y], ys[j]])
+        if tighten_paths:
+            sel = [j for j in range(len(batch)) if ok[j]]
+            tx, ty = tighten(field, [xs[j] for j in sel], [ys[j] for j in sel])
+            for j, a, b in zip(sel, tx, ty, strict=True):
+                xs[j], ys[j] = a, b
+        if clear is None:
+            clear = clearance_field(field.solved)
+        per_start = (time.perf_counter() - tb) / max(len(batch), 1)
+        for j, i in enumerate(batch):
+            rb = robots[i]
+            if not ok[j]:
+                results[i] = _unreached(rb, STUCK, method, xs[j], ys[j])
+                continue
+            px, py = xs[j], ys[j]
+            if resample_spacing and tighten_paths:
+                px, py = resample(px, py, resample_spacing)
+            results[i] = _finish(field, rb, px, py, speed, clear, method, fb[j], per_start,
+                                 cell_size)
+    for p in results:
+        p.info.setdefault("planner_seconds", time.perf_counter() - t0)
+    return results  # type: ignore[return-value]
+
+
+def _as_robot(s, i: int) -> Robot:
+    if isinstance(s, Robot):
+        return s
+    vals = tuple(float(v) for v in s)
+    theta = vals[2] if len(vals) > 2 else None
+    return Robot(name=f"start{i + 1}", x=vals[0], y=vals[1], theta=theta)
+
+
+def _unreached(rb: Robot, status: str, method: str, xs=None, ys=None) -> Path:
+    x = np.array([rb.x]) if xs is None else np.asarray(xs, float)
+    y = np.array([rb.y]) if ys is None else np.asarray(ys, float)
+    n = x.size
+    th = np.full(n, rb.theta if rb.theta is not None else 0.0)
+    return Path(name=rb.name, status=status, x=x, y=y, theta=th, phi=np.full(n, np.nan),
+                speed=np.zeros(n), time=np.zeros(n), start=(rb.x, rb.y), method=method,
+                shape=rb.shape)
+
+
+def _finish(field: DescentField, rb: Robot, x, y, speed: SpeedOptions, clear, method: str,
+            fallbacks: int, seconds: float, cell_size: float = 1.0) -> Path:
+    h, w = field.shape
+    rr = np.clip(np.floor(y + 0.5).astype(np.int64), 0, h - 1)
+    cc = np.clip(np.floor(x + 0.5).astype(np.int64), 0, w - 1)
+    phi = field.phi_inf[rr, cc]
+    phi = np.where(np.isfinite(phi), phi, np.nan)
+    # the potential at a pose: bilinear where it can be, the cell's value otherwise
+    pb = _interp(field, field.phi_inf, x, y)
+    phi = np.where(np.isfinite(pb), pb, phi)
+    spd, tm = speed_profile(x, y, phi, speed, field.g_ref, cell_size)
+    th = headings(x, y, rb.theta)
+    goal = (float(cc[-1]), float(rr[-1]))
+    return Path(name=rb.name, status=REACHED, x=x, y=y, theta=th, phi=phi, speed=spd, time=tm,
+                start=(rb.x, rb.y), goal=goal, seconds=seconds,
+                min_clearance=float(np.min(clear[rr, cc])), fallbacks=fallbacks,
+                method=method, shape=rb.shape)

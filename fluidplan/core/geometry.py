@@ -1,0 +1,162 @@
+"""Exact, batched checks of straight motions against the grid.
+
+A cell ``(r, c)`` is the closed square ``[c - ½, c + ½] x [r - ½, r + ½]`` in
+grid coordinates (``x`` = column, ``y`` = row).  A straight segment is *valid*
+when it touches no blocked closed square and stays on the map.  Touching
+counts: a diagonal step between two cells passes through the shared corner of
+the two cells beside it, so both must be free -- the MovingAI no-corner-cutting
+rule falls out of the definition instead of being a special case.
+
+The check is exact up to a tolerance of ``EPS`` cells.  The plane is split
+into *features*: cell interiors, the edges between cells and the vertices
+where four cells meet; a feature is blocked when any cell whose closed square
+holds it is blocked.  A segment is sampled at its end points, at every
+crossing of a cell boundary and halfway between crossings; each sample lies
+in exactly one feature, looked up with a single gather.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Obstacles", "obstacles", "segments_valid", "points_free", "chebyshev_room", "EPS"]
+
+EPS = 1e-9
+#: Work arrays of segments_valid are kept below this many samples per chunk.
+_CHUNK_SAMPLES = 1_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacles:
+    """The blocked features of a grid (and, optionally, its free Chebyshev room)."""
+
+    features: np.ndarray            # (2H + 5) x (2W + 5) bool, with a blocked margin
+    room: np.ndarray | None = None  # chebyshev_room(free)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        fh, fw = self.features.shape
+        return (fh - 5) // 2, (fw - 5) // 2
+
+
+def obstacles(free: np.ndarray, *, with_room: bool = True) -> Obstacles:
+    """Blocked features of ``free`` (``True`` = free), with a blocked ring outside the map."""
+    bp = np.pad(~np.asarray(free, dtype=bool), 1, constant_values=True)  # (H+2, W+2)
+    h, w = bp.shape
+    f = np.ones((2 * h + 1, 2 * w + 1), dtype=bool)
+    f[1::2, 1::2] = bp                                                    # interiors
+    f[2:-1:2, 1::2] = bp[:-1, :] | bp[1:, :]                              # horizontal edges
+    f[1::2, 2:-1:2] = bp[:, :-1] | bp[:, 1:]                              # vertical edges
+    f[2:-1:2, 2:-1:2] = bp[:-1, :-1] | bp[1:, :-1] | bp[:-1, 1:] | bp[1:, 1:]  # vertices
+    return Obstacles(features=f, room=chebyshev_room(free) if with_room else None)
+
+
+def _feature_index(u: np.ndarray, n: int) -> np.ndarray:
+    """Feature index along one axis for padded cell coordinate ``u`` (cell ``i`` at ``u = i``)."""
+    v = u + 0.5                      # cell boundaries at integers
+    k = np.rint(v)
+    on = np.abs(v - k) < EPS
+    idx = np.where(on, 2 * k, 2 * np.floor(v) + 1)
+    return np.clip(idx, 0, n - 1).astype(np.int64)
+
+
+def points_blocked(obs: Obstacles, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """True where a point touches a blocked closed square; off the map counts as blocked."""
+    f = obs.features
+    return f[_feature_index(y + 1.0, f.shape[0]), _feature_index(x + 1.0, f.shape[1])]
+
+
+def points_free(obs: Obstacles, x, y) -> np.ndarray:
+    """True where the point ``(x, y)`` touches only free squares."""
+    return ~points_blocked(obs, np.asarray(x, float), np.asarray(y, float))
+
+
+def chebyshev_room(free: np.ndarray) -> np.ndarray:
+    """Chebyshev distance (cells) from every cell to the nearest blocked cell or the outside.
+
+    A free cell with value ``k`` is the centre of a ``(2k - 1)``-cell square of
+    free cells, so a point at L∞ offset ``o`` from its cell centre has a free
+    L∞ ball of radius ``k - ½ - o`` around it: the basis of a fast accept.
+    """
+    from scipy.ndimage import distance_transform_cdt
+
+    blocked = np.pad(~np.asarray(free, dtype=bool), 1, constant_values=True)
+    return distance_transform_cdt(~blocked, metric="chessboard")[1:-1, 1:-1].astype(np.float64)
+
+
+def _free_radius(room: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    h, w = room.shape
+    c = np.floor(x + 0.5)
+    r = np.floor(y + 0.5)
+    inside = (c >= 0) & (c < w) & (r >= 0) & (r < h)
+    k = room[np.clip(r, 0, h - 1).astype(np.int64), np.clip(c, 0, w - 1).astype(np.int64)]
+    off = np.maximum(np.abs(x - c), np.abs(y - r))
+    return np.where(inside, k - 0.5 - off, -1.0)
+
+
+def segments_valid(obs: Obstacles, x0, y0, x1, y1) -> np.ndarray:
+    """For each segment ``(x0, y0) -> (x1, y1)``: True if it touches no blocked square.
+
+    A segment covered by the free L∞ balls around its two ends (``obs.room``)
+    is accepted without sampling.  Vectorised over segments; long segments
+    are processed in chunks so memory stays bounded.
+    """
+    x0 = np.atleast_1d(np.asarray(x0, dtype=np.float64))
+    y0 = np.atleast_1d(np.asarray(y0, dtype=np.float64))
+    x1 = np.atleast_1d(np.asarray(x1, dtype=np.float64))
+    y1 = np.atleast_1d(np.asarray(y1, dtype=np.float64))
+    k = x0.size
+    out = np.zeros(k, dtype=bool)
+    if k == 0:
+        return out
+    todo = np.arange(k)
+    if obs.room is not None:
+        span = np.maximum(np.abs(x1 - x0), np.abs(y1 - y0))
+        ra, rb = _free_radius(obs.room, x0, y0), _free_radius(obs.room, x1, y1)
+        easy = (ra > 0) & (rb > 0) & (ra + rb > span + 1e-6)
+        out[easy] = True
+        todo = np.flatnonzero(~easy)
+    if todo.size == 0:
+        return out
+    ncross = (np.abs(np.floor(x1[todo] + 0.5) - np.floor(x0[todo] + 0.5))
+              + np.abs(np.floor(y1[todo] + 0.5) - np.floor(y0[todo] + 0.5))).astype(np.int64)
+    order = np.argsort(ncross, kind="stable")
+    ncross = ncross[order]
+    todo = todo[order]
+    start = 0
+    m = todo.size
+    while start < m:
+        # the chunk's padded width is set by its longest segment (sorted, so the last)
+        stop = start + 1
+        step = 1
+        while stop < m and (stop + step - start) * (2 * int(ncross[min(stop + step, m) - 1])
+                                                   + 3) <= _CHUNK_SAMPLES:
+            stop = min(stop + step, m)
+            step *= 2
+        lmax = int(ncross[stop - 1])
+        idx = todo[start:stop]
+        out[idx] = _valid_chunk(obs, x0[idx], y0[idx], x1[idx], y1[idx], lmax)
+        start = stop
+    return out
+
+
+def _valid_chunk(obs, x0, y0, x1, y1, lmax):
+    dx, dy = x1 - x0, y1 - y0
+    ts = [np.zeros((x0.size, 1)), np.ones((x0.size, 1))]
+    if lmax > 0:
+        j = np.arange(lmax)[None, :]
+        for d, p0, p1 in ((dx, x0, x1), (dy, y0, y1)):
+            c0, c1 = np.floor(p0 + 0.5), np.floor(p1 + 0.5)
+            lines = np.minimum(c0, c1)[:, None] + j + 0.5
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (lines - p0[:, None]) / d[:, None]
+            ts.append(np.where((j < np.abs(c1 - c0)[:, None]) & np.isfinite(t),
+                               np.clip(t, 0.0, 1.0), 1.0))
+    t = np.sort(np.concatenate(ts, axis=1), axis=1)
+    # samples: every crossing (and end point) plus the midpoints between them
+    samples = np.concatenate([t, 0.5 * (t[:, 1:] + t[:, :-1])], axis=1)
+    xs = x0[:, None] + samples * dx[:, None]
+    ys = y0[:, None] + samples * dy[:, None]
+    return ~points_blocked(obs, xs, ys).any(axis=1)

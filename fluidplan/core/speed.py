@@ -1,0 +1,82 @@
+"""Speed control from the potential (seed §5, Eq. 25).
+
+``v = α / |φ(p) - φ(p_prev)|``, clamped to ``[v_min, v_max]``.  Two
+normalisations make ``α`` a plain speed:
+
+* the drop is taken per unit length of the step, ``g = |Δφ| / Δs`` (steps of a
+  traced path differ in length: axis, diagonal, sub-cell, tightened);
+* ``g`` is measured in units of ``g_ref``, the median of ``|∇φ|`` over the
+  solved cells, stored with the potential.  So ``α = 1`` means "speed 1 where
+  the flow is typical", faster where it is slower (open space, far from the
+  goal) and slower where it is faster (narrow channels, which carry the same
+  flux through less width, and the sink, where ``|∇φ|`` grows like ``1/r``).
+
+The seed also wants the robot to start gently.  With the distributed source a
+start sits in moving water, so Eq. (25) alone does not slow the start; an
+acceleration limit does: ``v(s) <= sqrt(v_min^2 + 2 a s)`` from the start and
+the same toward the goal.  ``a`` defaults to ``v_max^2 / (2 * 5 cells)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .problem import SpeedOptions
+
+__all__ = ["reference_gradient", "speed_profile", "RAMP_CELLS"]
+
+#: Default length (cells) over which the robot accelerates from v_min to v_max.
+RAMP_CELLS = 5.0
+
+
+def reference_gradient(phi: np.ndarray) -> float:
+    """Median ``|∇φ|`` over solved cells (one-sided where a neighbour is not solved)."""
+    solved = np.isfinite(phi)
+    if solved.sum() < 2:
+        return 1.0
+    p = np.where(solved, phi, np.nan)
+    gx = np.full(phi.shape, np.nan)
+    gy = np.full(phi.shape, np.nan)
+    dx = p[:, 1:] - p[:, :-1]
+    dy = p[1:, :] - p[:-1, :]
+    with np.errstate(invalid="ignore"):
+        gx[:, :-1] = np.abs(dx)
+        gx[:, 1:] = np.fmax(gx[:, 1:], np.abs(dx))
+        gy[:-1, :] = np.abs(dy)
+        gy[1:, :] = np.fmax(gy[1:, :], np.abs(dy))
+    g = np.hypot(np.nan_to_num(gx), np.nan_to_num(gy))[solved]
+    g = g[g > 0]
+    return float(np.median(g)) if g.size else 1.0
+
+
+def speed_profile(x: np.ndarray, y: np.ndarray, phi: np.ndarray, options: SpeedOptions,
+                  g_ref: float, cell_size: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Speed at every pose and the time of arrival there (Eq. 25).
+
+    ``x, y`` in cells, ``phi`` the potential at each pose.  Speeds and the
+    acceleration limit are in frame units (``cell_size`` frame units per
+    cell).  The speed of pose ``i > 0`` is that of the step arriving at it; pose
+    0 starts at ``v_min``.  ``time`` integrates ``ds / v``.
+    """
+    n = x.size
+    speed = np.full(n, options.min)
+    time = np.zeros(n)
+    if n < 2:
+        return speed, time
+    ds = np.hypot(np.diff(x), np.diff(y)) * cell_size        # frame units
+    dphi = np.abs(np.diff(phi))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = dphi / (ds / cell_size) / g_ref                   # Eq. (25), per unit length
+        v = np.where(g > 0, options.alpha / g, options.max)
+    v = np.clip(v, options.min, options.max)
+    accel = options.accel or options.max ** 2 / (2.0 * RAMP_CELLS * cell_size)
+    s = np.concatenate([[0.0], np.cumsum(ds)])
+    total = s[-1]
+    ramp_up = np.sqrt(options.min ** 2 + 2.0 * accel * s[1:])
+    ramp_down = np.sqrt(options.min ** 2 + 2.0 * accel * np.maximum(total - s[:-1], 0.0))
+    v = np.minimum(v, np.minimum(ramp_up, ramp_down))
+    v = np.clip(v, options.min, options.max)
+    speed[1:] = v
+    with np.errstate(divide="ignore", invalid="ignore"):
+        time[1:] = np.cumsum(np.where(ds > 0, ds / v, 0.0))
+    return speed, time

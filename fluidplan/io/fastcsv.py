@@ -1,0 +1,102 @@
+"""Vectorised CSV formatting of numeric columns (no Python loop per row).
+
+Writing a million rows through ``csv.writer`` or f-strings takes seconds; the
+batch planner produces that many poses in well under one.  Columns here are
+formatted as fixed-point decimals with numpy integer arithmetic into one byte
+matrix, and the padding is squeezed out in a single pass.  Output is plain,
+locale-free ASCII: ``-12.3400`` style, ``nan`` for missing values.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["fixed_column", "text_column", "join_columns", "MAX_ABS"]
+
+#: Values are formatted exactly up to this magnitude (int64 fixed point).
+MAX_ABS = 1e15
+_NAN = np.frombuffer(b"nan", dtype=np.uint8)
+
+
+def fixed_column(values, decimals: int) -> np.ndarray:
+    """Format floats with ``decimals`` digits after the point; returns an ``(n, w)`` byte matrix.
+
+    Unused cells hold 0 and are dropped by :func:`join_columns`.  Trailing
+    zeros are kept (fixed width per value), so the same value always prints the
+    same way -- outputs are byte-identical across runs.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    n = v.size
+    bad = ~np.isfinite(v) | (np.abs(v) >= MAX_ABS / 10.0 ** decimals)
+    scale = 10 ** decimals
+    a = np.rint(np.abs(np.where(bad, 0.0, v)) * scale).astype(np.int64)
+    neg = (v < 0) & (a > 0) & ~bad
+    ip = a // scale
+    fp = a % scale
+    nint = max(1, int(np.floor(np.log10(max(int(ip.max(initial=0)), 1)))) + 1)
+    width = 1 + nint + (1 + decimals if decimals else 0)
+    # built transposed, so every digit position is one contiguous write
+    out = np.zeros((width, n), dtype=np.uint8)
+    pos = width - 1
+    for _ in range(decimals):
+        fp, dig = np.divmod(fp, 10)
+        out[pos] = dig + 48
+        pos -= 1
+    if decimals:
+        out[pos] = ord(".")
+        pos -= 1
+    digits_used = np.ones(n, dtype=np.int64)
+    ip, dig = np.divmod(ip, 10)
+    out[pos] = dig + 48
+    pos -= 1
+    for _ in range(1, nint):
+        present = ip > 0
+        ip, dig = np.divmod(ip, 10)
+        out[pos] = np.where(present, dig + 48, 0)
+        digits_used += present
+        pos -= 1
+    # the sign goes just left of the first digit
+    rows = np.flatnonzero(neg)
+    sign_row = width - 1 - (1 + decimals if decimals else 0) - digits_used[rows]
+    out[sign_row, rows] = ord("-")
+    out = out.T
+    if bad.any():
+        out[bad] = 0
+        out[np.ix_(np.flatnonzero(bad), np.arange(width - 3, width))] = _NAN
+    return out
+
+
+def text_column(labels: list[str], counts) -> np.ndarray:
+    """One text label per group, repeated ``counts[i]`` times; ``(sum(counts), w)`` bytes."""
+    enc = [s.encode("utf-8") for s in labels]
+    width = max((len(e) for e in enc), default=1) or 1
+    table = np.zeros((len(enc), width), dtype=np.uint8)
+    for i, e in enumerate(enc):
+        table[i, :len(e)] = np.frombuffer(e, dtype=np.uint8)
+    return np.repeat(table, np.asarray(counts, dtype=np.int64), axis=0)
+
+
+def join_columns(columns: list[np.ndarray], chunk: int = 1 << 15) -> bytes:
+    """Rows of the byte matrices joined by commas, one line per row.
+
+    Works through the rows in cache-sized chunks: one big matrix would cost
+    more in page faults than the formatting itself.
+    """
+    n = columns[0].shape[0]
+    widths = [c.shape[1] for c in columns]
+    total = sum(widths) + len(columns)
+    out = []
+    buf = np.zeros((min(chunk, max(n, 1)), total), dtype=np.uint8)
+    seps = np.cumsum([w + 1 for w in widths]) - 1
+    buf[:, seps[:-1]] = ord(",")
+    buf[:, seps[-1]] = ord("\n")
+    for lo in range(0, n, chunk):
+        hi = min(lo + chunk, n)
+        b = buf[:hi - lo]
+        off = 0
+        for c, w in zip(columns, widths, strict=True):
+            b[:, off:off + w] = c[lo:hi]
+            off += w + 1
+        flat = b.ravel()
+        out.append(flat[flat != 0].tobytes())
+    return b"".join(out)

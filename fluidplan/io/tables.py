@@ -1,0 +1,149 @@
+"""``paths.csv`` and ``summary.csv`` (SPEC.md), written atomically.
+
+``paths.csv``: one row per pose, ``path_id,step,x,y,theta,col,row,phi,speed,time``
+with ``x, y, theta`` in the scenario's frame and ``col, row`` in grid cells.
+``summary.csv``: one row per start,
+``path_id,status,steps,length,min_clearance,start_x,start_y,goal_x,goal_y,seconds``
+with lengths in frame units.  Only reached paths have poses; the summary
+says why the others have none.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import numpy as np
+
+from ..core.grid import Frame
+from .atomic import atomic_write
+from .fastcsv import fixed_column, join_columns, text_column
+
+__all__ = ["PATH_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv", "write_summary_csv",
+           "summary_rows", "paths_csv_bytes", "read_paths_csv"]
+
+PATH_COLUMNS = ("path_id", "step", "x", "y", "theta", "col", "row", "phi", "speed", "time")
+SUMMARY_COLUMNS = ("path_id", "status", "steps", "length", "min_clearance", "start_x",
+                   "start_y", "goal_x", "goal_y", "seconds")
+
+
+def _xy_decimals(frame: Frame) -> int:
+    return int(np.clip(3 - math.floor(math.log10(frame.cell_size)), 3, 9))
+
+
+def paths_csv_bytes(paths, frame: Frame) -> bytes:
+    """The bytes of ``paths.csv`` for the reached paths (vectorised formatting)."""
+    header = (",".join(PATH_COLUMNS) + "\n").encode()
+    done = [p for p in paths if p.reached and p.x.size]
+    if not done:
+        return header
+    counts = [p.x.size for p in done]
+    col = np.concatenate([p.x for p in done])
+    row = np.concatenate([p.y for p in done])
+    x, y = frame.from_grid(col, row)
+    theta = frame.theta_from_grid(np.concatenate([p.theta for p in done]))
+    theta = (theta + 180.0) % 360.0 - 180.0
+    phi = np.concatenate([p.phi for p in done])
+    speed = np.concatenate([p.speed for p in done])
+    tm = np.concatenate([p.time for p in done])
+    step = np.concatenate([np.arange(n) for n in counts])
+    top = float(np.nanmax(np.abs(phi))) if np.isfinite(phi).any() else 1.0
+    phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
+    xy = _xy_decimals(frame)
+    cols = [
+        text_column([p.name for p in done], counts),
+        fixed_column(step, 0),
+        fixed_column(x, xy), fixed_column(y, xy), fixed_column(theta, 3),
+        fixed_column(col, 3), fixed_column(row, 3),
+        fixed_column(phi, phi_dec), fixed_column(speed, 6), fixed_column(tm, 4),
+    ]
+    return header + join_columns(cols)
+
+
+def write_paths_csv(target, paths, frame: Frame) -> None:
+    data = paths_csv_bytes(paths, frame)
+    with atomic_write(target, "wb") as fh:
+        fh.write(data)
+
+
+def _fmt(v, decimals: int) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ""
+    return f"{v:.{decimals}f}"
+
+
+def summary_rows(paths, frame: Frame, default_goal=None) -> list[dict]:
+    """One dict per path with the summary columns (frame units)."""
+    rows = []
+    xy = _xy_decimals(frame)
+    for p in paths:
+        sx, sy = (float(v) for v in frame.from_grid(*p.start))
+        goal = p.goal if p.goal is not None else default_goal
+        gx = gy = None
+        if goal is not None:
+            gx, gy = (float(v) for v in frame.from_grid(*goal))
+        reached = p.reached
+        rows.append({
+            "path_id": p.name,
+            "status": p.status,
+            "steps": p.steps if reached else 0,
+            "length": float(frame.length_from_grid(p.length())) if reached else 0.0,
+            "min_clearance": (float(frame.length_from_grid(p.min_clearance))
+                              if reached and math.isfinite(p.min_clearance) else None),
+            "start_x": round(sx, xy), "start_y": round(sy, xy),
+            "goal_x": None if gx is None else round(gx, xy),
+            "goal_y": None if gy is None else round(gy, xy),
+            "seconds": p.seconds,
+        })
+    return rows
+
+
+def write_summary_csv(target, paths, frame: Frame, default_goal=None) -> list[dict]:
+    rows = summary_rows(paths, frame, default_goal)
+    xy = _xy_decimals(frame)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SUMMARY_COLUMNS)
+    for r in rows:
+        w.writerow([r["path_id"], r["status"], r["steps"], _fmt(r["length"], xy),
+                    _fmt(r["min_clearance"], xy), _fmt(r["start_x"], xy),
+                    _fmt(r["start_y"], xy), _fmt(r["goal_x"], xy), _fmt(r["goal_y"], xy),
+                    _fmt(r["seconds"], 6)])
+    with atomic_write(target, "w") as fh:
+        fh.write(buf.getvalue())
+    return rows
+
+
+def read_paths_csv(path) -> dict[str, dict[str, np.ndarray]]:
+    """Read a ``paths.csv`` back: ``{path_id: {column: array}}`` (for render and tests)."""
+    from ..errors import InputError
+
+    out: dict[str, dict[str, list]] = {}
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            if header is None or [h.strip() for h in header][:len(PATH_COLUMNS)] != list(
+                    PATH_COLUMNS):
+                raise InputError(f"not a paths.csv: the header must be {','.join(PATH_COLUMNS)}",
+                                 path=path, line=1)
+            for n, row in enumerate(reader, start=2):
+                if not row:
+                    continue
+                if len(row) < len(PATH_COLUMNS):
+                    raise InputError(f"expected {len(PATH_COLUMNS)} values", path=path, line=n)
+                d = out.setdefault(row[0], {c: [] for c in PATH_COLUMNS[1:]})
+                for c, v in zip(PATH_COLUMNS[1:], row[1:], strict=False):
+                    try:
+                        d[c].append(float(v))
+                    except ValueError:
+                        raise InputError(f"column {c!r} is not a number", path=path, line=n,
+                                         value=v) from None
+    except FileNotFoundError:
+        raise InputError("paths file not found", path=path) from None
+    except UnicodeDecodeError:
+        raise InputError("paths file is not UTF-8 text", path=path) from None
+    except IsADirectoryError:
+        raise InputError("paths file is a directory", path=path) from None
+    return {k: {c: np.asarray(v) for c, v in d.items()} for k, d in out.items()}

@@ -5,3 +5,20 @@ Systems 21:29-50, 1998.
 """
 
 __version__ = "0.1.0"
+
+_API = {"Potential", "load_scenario", "load_map", "solve", "solve_map", "problem_from_map",
+        "Scenario"}
+
+
+def __getattr__(name):
+    # the Python API lives at the I/O edge; import it only when asked, so that the
+    # numeric core (fluidplan.core) imports without Pillow, PyYAML or click
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'fluidplan' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_API))

@@ -132,11 +132,13 @@ class Shape:
                 bad("a polygon needs at least 3 points", "points", len(pts))
             if not np.all(np.isfinite(pts)):
                 bad("points must be finite numbers", "points", pts.tolist())
-            if abs(_polygon_area(pts)) < 1e-9:
+            if np.linalg.matrix_rank(pts - pts.mean(axis=0), tol=1e-9) < 2:
                 bad("points are collinear: the polygon has no area", "points", pts.tolist())
             if not is_simple_polygon(pts):
                 bad("polygon is not simple (its edges cross or touch)", "points",
                     pts.tolist())
+            if abs(_polygon_area(pts)) < 1e-9:
+                bad("the polygon has no area", "points", pts.tolist())
             if _polygon_area(pts) < 0:
                 pts = pts[::-1].copy()  # counter-clockwise in the body frame
             pts.setflags(write=False)

@@ -8,6 +8,7 @@ every error names the file, the key path and its line.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -207,7 +208,7 @@ def _load_map_for(rd: _Reader, data: dict, base: Path) -> tuple[LoadedMap, Frame
         raise rd.fail("must be a path to the map file", ("map",), data["map"])
     map_path = Path(data["map"])
     if not map_path.is_absolute():
-        map_path = base / map_path
+        map_path = Path(os.path.normpath(base / map_path))
     occ = rd.mapping(data.get("occupancy", {}) or {}, ("occupancy",), OCCUPANCY_KEYS)
     overrides: dict[str, Any] = {}
     for k in ("occupied_thresh", "free_thresh"):
@@ -380,7 +381,7 @@ def load_scenario(path: str | Path) -> Scenario:
         if isinstance(value, str):
             starts_path = Path(value)
             if not starts_path.is_absolute():
-                starts_path = path.parent / starts_path
+                starts_path = Path(os.path.normpath(path.parent / starts_path))
             starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots)))
         else:
             raise rd.fail("must be the path of a CSV file with columns x,y[,theta][,name]",

@@ -54,10 +54,13 @@ class SolveInfo:
     converged_by: str = "tolerance"
 
     def as_dict(self) -> dict:
+        upd = self.update_norm
         return {
             "solver": self.solver, "requested": self.requested,
             "iterations": self.iterations, "residual": self.residual, "tol": self.tol,
-            "stop": self.stop, "update_norm": self.update_norm, "seconds": self.seconds,
+            "stop": self.stop,
+            "update_norm": upd if upd is not None and math.isfinite(upd) else None,
+            "seconds": self.seconds,
             "attempts": self.attempts, "levels": self.levels,
             "residual_floor": self.residual_floor, "converged_by": self.converged_by,
         }

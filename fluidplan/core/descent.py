@@ -696,14 +696,21 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
     h, w = field.shape
     results: list[Path | None] = [None] * len(robots)
     todo = []
+    shaped: dict = {}
     for i, rb in enumerate(robots):
         r, c = rb.cell
         if not (0 <= r < h and 0 <= c < w) or not potential.grid.free[r, c]:
             results[i] = _unreached(rb, START_BLOCKED, method)
+        elif rb.shape is not None:
+            shaped.setdefault(_shape_key(rb.shape), []).append(i)
         elif not field.solved[r, c]:
             results[i] = _unreached(rb, UNREACHABLE, method)
         else:
             todo.append(i)
+    for group in shaped.values():
+        for i, p in zip(group, _plan_shaped(potential, [robots[j] for j in group], speed),
+                        strict=True):
+            results[i] = p
     steps_cap = max_steps or 4 * int(field.solved.sum()) + 16
     frame = getattr(potential, "frame", None)
     cell_size = frame.cell_size if frame is not None else 1.0
@@ -752,6 +759,104 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
     for p in results:
         p.info.setdefault("planner_seconds", time.perf_counter() - t0)
     return results  # type: ignore[return-value]
+
+
+def _shape_key(shape) -> str:
+    return repr(sorted(shape.describe().items()))
+
+
+def configuration_space_potential(potential, shape):
+    """The potential solved on ``shape``'s configuration space (cached on ``potential``).
+
+    Returns ``(planner, cspace_potential or None, reason)``: ``None`` when no
+    goal cell is in the robot's configuration space.
+    """
+    from .potential import solve_potential
+    from .problem import Problem
+    from .robots import ShapedPlanner
+
+    cache = getattr(potential, "_cspace", None)
+    if cache is None:
+        cache = {}
+        try:
+            object.__setattr__(potential, "_cspace", cache)
+        except (AttributeError, TypeError):
+            pass
+    key = _shape_key(shape)
+    if key in cache:
+        return cache[key]
+    planner = ShapedPlanner(potential.grid.free, shape)
+    cfree = planner.cfree
+    sinks = tuple(s for s in potential.sinks if cfree[s.cell])
+    if not sinks:
+        out = (planner, None, "the robot fits nowhere on the goal cell")
+    else:
+        grid = potential.grid.with_free(cfree)
+        prob = Problem(grid=grid, frame=potential.frame, sinks=sinks,
+                       source_model="distributed")
+        out = (planner, solve_potential(prob), "")
+    cache[key] = out
+    return out
+
+
+def _plan_shaped(potential, robots: list[Robot], speed: SpeedOptions) -> list[Path]:
+    """Plan rigid robots of one shape: configuration space, global path, 3-DOF follow."""
+    from .robots import footprint_clearance
+
+    t0 = time.perf_counter()
+    planner, cpot, reason = configuration_space_potential(potential, robots[0].shape)
+    out = []
+    cell_size = potential.frame.cell_size if getattr(potential, "frame", None) else 1.0
+    for rb in robots:
+        r, c = rb.cell
+        tr = time.perf_counter()
+        if not planner.cfree[r, c]:
+            p = _unreached(rb, NO_FEASIBLE_POSE, "shaped")
+            p.info["reason"] = "the robot fits in no heading at its start"
+            out.append(p)
+            continue
+        if cpot is None or not np.isfinite(cpot.phi[r, c]):
+            p = _unreached(rb, UNREACHABLE, "shaped")
+            p.info["reason"] = reason or ("the start's free region of the configuration space "
+                                          "holds no goal")
+            out.append(p)
+            continue
+        field = DescentField(cpot.phi, cpot.goal_cells)
+        cells, _, ok = _walk_cells(field, np.array([r * field.w + c]), "shortest", 3.0,
+                                   4 * int(field.solved.sum()) + 16)
+        seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
+        goal = seq[-1]
+        res = planner.follow((rb.x, rb.y, rb.theta), seq, goal)
+        if res.status != REACHED:
+            p = _unreached(rb, res.status, "shaped", res.x, res.y)
+            p.theta = res.theta
+            p.fallbacks = res.searches
+            p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited)
+            out.append(p)
+            continue
+        x, y, th = res.x, res.y, res.theta
+        hh, ww = field.shape
+        rr = np.clip(np.floor(y + 0.5).astype(np.int64), 0, hh - 1)
+        cc = np.clip(np.floor(x + 0.5).astype(np.int64), 0, ww - 1)
+        phi = field.phi_inf[rr, cc]
+        phi = np.where(np.isfinite(phi), phi, np.nan)
+        # time: a turn on the spot takes as long as its farthest point's arc
+        dth = np.radians(np.abs((np.diff(th) + 180.0) % 360.0 - 180.0))
+        ds = np.hypot(np.diff(x), np.diff(y))
+        eff = np.maximum(ds, dth * planner.fp.radius)
+        cum = np.concatenate([[0.0], np.cumsum(eff)])
+        spd, tm = speed_profile(cum, np.zeros_like(cum), phi, speed, field.g_ref, cell_size)
+        clear = footprint_clearance(potential.grid.free, planner.fp.outline, x, y, th)
+        p = Path(name=rb.name, status=REACHED, x=x, y=y, theta=th, phi=phi, speed=spd,
+                 time=tm, start=(rb.x, rb.y), goal=(float(goal[1]), float(goal[0])),
+                 seconds=time.perf_counter() - tr, min_clearance=clear,
+                 fallbacks=res.searches, method="shaped", shape=rb.shape)
+        p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited,
+                      expansions=res.expansions, headings=planner.fp.K)
+        out.append(p)
+    for p in out:
+        p.info.setdefault("shape_seconds", time.perf_counter() - t0)
+    return out
 
 
 def _as_robot(s, i: int) -> Robot:

@@ -104,6 +104,10 @@ def load_yaml(path: str | Path, error_cls=InputError, what: str = "YAML file") -
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         problem = exc.problem or "invalid YAML"
+        ctx = exc.context_mark
+        if exc.context and ctx is not None and ctx.line + 1 != line:
+            # e.g. an unclosed bracket: say where it was opened, too
+            problem += f" ({exc.context} on line {ctx.line + 1})"
         raise error_cls(f"YAML syntax error: {problem}", path=path, line=line) from None
     except yaml.YAMLError as exc:
         raise error_cls(f"YAML error: {exc}", path=path) from None

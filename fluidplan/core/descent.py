@@ -193,25 +193,50 @@ class DescentField:
         """Successor on the shortest descending path (Theorem 2); -1 = none."""
         if self._shortest is None:
             h, w = self.shape
-            rows, cols = np.nonzero(self.solved)
-            g = self.neighbour_drops(rows, cols)
-            flat = rows * w + cols
-            down = g > self.delta                                   # Property 4: φ falls
-            nb = (rows[:, None] + MOVES[None, :, 0]) * w + cols[:, None] + MOVES[None, :, 1]
-            src, k = np.nonzero(down)
+            down = self._downhill()                                  # Property 4: φ falls
+            src, dst, wt = [], [], []
+            for k, (dr, dc) in enumerate(MOVES):
+                p = np.flatnonzero(down[k])
+                src.append(p)
+                dst.append(p + (dr * w + dc))
+                wt.append(np.full(p.size, STEP_LEN[k]))
             # edges N -> P (uphill) so that one search from the sinks gives every cell
-            graph = sp.csr_matrix((STEP_LEN[k], (nb[src, k], flat[src])), shape=(h * w, h * w))
+            graph = sp.csr_matrix((np.concatenate(wt), (np.concatenate(dst),
+                                                        np.concatenate(src))),
+                                  shape=(h * w, h * w))
             sinks = np.flatnonzero(self.sink.ravel())
             dist = dijkstra(graph, directed=True, indices=sinks, min_only=True)
-            cost = np.where(down, dist[np.where(down, nb, 0)] + STEP_LEN[None, :], np.inf)
-            best = np.argmin(cost, axis=1)
-            ok = np.isfinite(cost[np.arange(rows.size), best])
-            succ = np.full(h * w, -1, dtype=np.int64)
-            succ[flat[ok]] = nb[np.arange(rows.size), best][ok]
+            dp = np.pad(dist.reshape(h, w), 1, constant_values=np.inf)
+            best = np.full((h, w), np.inf)
+            succ2 = np.full((h, w), -1, dtype=np.int64)
+            flat = np.arange(h * w, dtype=np.int64).reshape(h, w)
+            for k, (dr, dc) in enumerate(MOVES):
+                cand = np.where(down[k], dp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w] + STEP_LEN[k],
+                                np.inf)
+                better = cand < best
+                best = np.where(better, cand, best)
+                succ2 = np.where(better, flat + (dr * w + dc), succ2)
+            succ = succ2.ravel()
+            succ[~np.isfinite(best.ravel())] = -1
             succ[sinks] = -1
             self._shortest = succ
             self.descent_length = dist
         return self._shortest
+
+    def _downhill(self) -> np.ndarray:
+        """``(8, H, W)``: the move is allowed (no corner cutting) and φ falls by more than noise."""
+        h, w = self.shape
+        pp = np.pad(self.phi_inf, 1, constant_values=np.inf)
+        sp_ = np.pad(self.solved, 1, constant_values=False)
+        out = np.zeros((8, h, w), dtype=bool)
+        for k, (dr, dc) in enumerate(MOVES):
+            ok = self.solved & sp_[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]
+            if dr and dc:
+                ok &= sp_[1 + dr:1 + dr + h, 1:1 + w] & sp_[1:1 + h, 1 + dc:1 + dc + w]
+            with np.errstate(invalid="ignore"):
+                drop = XI[k] * (self.phi_inf - pp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w])
+            out[k] = ok & (drop > self.delta)
+        return out
 
     @property
     def obs(self):

@@ -11,8 +11,8 @@ The check is exact up to a tolerance of ``EPS`` cells.  The plane is split
 into *features*: cell interiors, the edges between cells and the vertices
 where four cells meet; a feature is blocked when any cell whose closed square
 holds it is blocked.  A segment is sampled at its end points, at every
-crossing of a cell boundary and halfway between crossings; each sample lies
-in exactly one feature, looked up with a single gather.
+crossing of a cell boundary; each sample lies in exactly one feature, looked
+up with a single gather (see :func:`_valid_chunk` for why that suffices).
 """
 
 from __future__ import annotations
@@ -131,8 +131,8 @@ def segments_valid(obs: Obstacles, x0, y0, x1, y1) -> np.ndarray:
         # the chunk's padded width is set by its longest segment (sorted, so the last)
         stop = start + 1
         step = 1
-        while stop < m and (stop + step - start) * (2 * int(ncross[min(stop + step, m) - 1])
-                                                   + 3) <= _CHUNK_SAMPLES:
+        while stop < m and (stop + step - start) * (int(ncross[min(stop + step, m) - 1])
+                                                   + 2) <= _CHUNK_SAMPLES:
             stop = min(stop + step, m)
             step *= 2
         lmax = int(ncross[stop - 1])
@@ -143,20 +143,37 @@ def segments_valid(obs: Obstacles, x0, y0, x1, y1) -> np.ndarray:
 
 
 def _valid_chunk(obs, x0, y0, x1, y1, lmax):
-    dx, dy = x1 - x0, y1 - y0
-    ts = [np.zeros((x0.size, 1)), np.ones((x0.size, 1))]
+    """Sample the end points and every crossing of a cell boundary.
+
+    Between two crossings the segment runs inside one cell, whose interior is
+    covered by the edge feature of the crossing where it entered (an edge is
+    blocked when either of its cells is); a crossing through a corner lands on
+    the vertex feature.  So no midpoints are needed, and at a crossing of a
+    vertical line the column feature is known exactly: only the other axis is
+    computed.
+    """
+    f = obs.features
+    fh, fw = f.shape
+    blocked = f[_feature_index(y0 + 1.0, fh), _feature_index(x0 + 1.0, fw)]
+    blocked |= f[_feature_index(y1 + 1.0, fh), _feature_index(x1 + 1.0, fw)]
     if lmax > 0:
         j = np.arange(lmax)[None, :]
-        for d, p0, p1 in ((dx, x0, x1), (dy, y0, y1)):
+        dx, dy = x1 - x0, y1 - y0
+        for d, p0, p1, q0, dq, along_x in ((dx, x0, x1, y0, dy, True),
+                                           (dy, y0, y1, x0, dx, False)):
             c0, c1 = np.floor(p0 + 0.5), np.floor(p1 + 0.5)
+            n = np.abs(c1 - c0)
+            if not n.any():
+                continue
             lines = np.minimum(c0, c1)[:, None] + j + 0.5
+            use = j < n[:, None]
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = (lines - p0[:, None]) / d[:, None]
-            ts.append(np.where((j < np.abs(c1 - c0)[:, None]) & np.isfinite(t),
-                               np.clip(t, 0.0, 1.0), 1.0))
-    t = np.sort(np.concatenate(ts, axis=1), axis=1)
-    # samples: every crossing (and end point) plus the midpoints between them
-    samples = np.concatenate([t, 0.5 * (t[:, 1:] + t[:, :-1])], axis=1)
-    xs = x0[:, None] + samples * dx[:, None]
-    ys = y0[:, None] + samples * dy[:, None]
-    return ~points_blocked(obs, xs, ys).any(axis=1)
+            t = np.where(use, t, 0.0)
+            q = q0[:, None] + t * dq[:, None]
+            line_idx = np.clip(2 * (lines + 1.5), 0, (fw if along_x else fh) - 1).astype(
+                np.int64)
+            other = _feature_index(q + 1.0, fh if along_x else fw)
+            hit = f[other, line_idx] if along_x else f[line_idx, other]
+            blocked |= (hit & use).any(axis=1)
+    return ~blocked

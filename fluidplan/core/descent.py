@@ -355,7 +355,8 @@ class DescentField:
             last = np.where(live, vals, last)
             nlive = live.sum(axis=1)
             srt = np.sort(np.where(live, vals, -np.inf), axis=1)
-            lead = srt[:, -1] - srt[:, -2]
+            with np.errstate(invalid="ignore"):
+                lead = srt[:, -1] - srt[:, -2]
             win = todo & (((nlive >= 2) & (lead > eps[idx])) | (nlive == 1))
             choice = np.where(win, np.argmax(np.where(live, vals, -np.inf), axis=1), choice)
             decided |= win
@@ -511,6 +512,8 @@ def _walk_streamlines(field: DescentField, starts_xy: np.ndarray, max_steps: int
         with np.errstate(invalid="ignore", divide="ignore"):
             mx = px + 0.5 * h_step * ux / nrm
             my = py + 0.5 * h_step * vy / nrm
+        stay = ~(np.isfinite(mx) & np.isfinite(my))
+        mx[stay], my[stay] = px[stay], py[stay]
         ux2, vy2 = _interp(field, u, mx, my), _interp(field, v, mx, my)
         n2 = np.hypot(ux2, vy2)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -549,7 +552,8 @@ def _walk_streamlines(field: DescentField, starts_xy: np.ndarray, max_steps: int
                     failed[i] = True
                     nxt[j] = flat[j]
                     continue
-                extra[(i, step)] = [(float(q % wid), float(q // wid)) for q in route[:-1]]
+                # keyed by the history row this step's position will be written to
+                extra[(i, len(xs))] = [(float(q % wid), float(q // wid)) for q in route[:-1]]
                 nxt[j] = route[-1]
             y[bi] = (nxt // wid).astype(np.float64)
             x[bi] = (nxt % wid).astype(np.float64)

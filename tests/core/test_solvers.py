@@ -108,8 +108,16 @@ def test_solvers_agree_with_direct(family):
         assert np.nanmax(np.abs(phi - ref)) <= 1e-6 * scale, method
 
 
-@pytest.mark.parametrize("family", sorted(generate.FAMILIES))
-@pytest.mark.parametrize("size", [256])
+def _sizes():
+    out = []
+    for fam in sorted(generate.FAMILIES):
+        out.append(pytest.param(fam, 256, id=f"{fam}-256"))
+        marks = [] if fam in ("maze1", "maze3") else [pytest.mark.slow]
+        out.append(pytest.param(fam, 1024, id=f"{fam}-1024", marks=marks))
+    return out
+
+
+@pytest.mark.parametrize("family, size", _sizes())
 def test_distributed_emission_is_exact(family, size):
     free = generate.FAMILIES[family](size, size, 11)
     goal = middle_free_cell(free)

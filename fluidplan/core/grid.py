@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from scipy import ndimage
 
 from ..errors import InputError, MapError
 
-__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED"]
+__all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED",
+           "label_regions"]
 
 FREE = np.uint8(0)
 OCCUPIED = np.uint8(1)
@@ -112,8 +112,7 @@ class OccupancyGrid:
 
     @cached_property
     def _regions(self) -> tuple[np.ndarray, int]:
-        labels, count = ndimage.label(self.free, structure=FOUR_CONNECTED)
-        labels = labels.astype(np.int32, copy=False)
+        labels, count = label_regions(self.free)
         labels.setflags(write=False)
         return labels, int(count)
 
@@ -234,6 +233,41 @@ class Frame:
 
     def length_to_grid(self, length):
         return np.asarray(length, dtype=np.float64) / self.cell_size
+
+
+def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
+    """4-connected components of the ``True`` cells: ``int32`` labels 1..n, 0 elsewhere.
+
+    Labels are numbered in row-major order of each region's first cell (as
+    ``scipy.ndimage.label`` numbers them); computed with
+    ``scipy.sparse.csgraph``, which the solvers load anyway.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    rows, cols = np.nonzero(free)
+    n = rows.size
+    labels = np.zeros(free.shape, dtype=np.int32)
+    if n == 0:
+        return labels, 0
+    index = np.full(free.shape, -1, dtype=np.int64)
+    index[rows, cols] = np.arange(n)
+    hz = free[:, :-1] & free[:, 1:]
+    vt = free[:-1, :] & free[1:, :]
+    a = np.concatenate([index[:, :-1][hz], index[:-1, :][vt]])
+    b = np.concatenate([index[:, 1:][hz], index[1:, :][vt]])
+    g = sp.csr_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n))
+    count, comp = connected_components(g, directed=False)
+    # renumber by first appearance in row-major order
+    first = np.full(count, n, dtype=np.int64)
+    np.minimum.at(first, comp, np.arange(n))
+    order = np.argsort(first, kind="stable")
+    rank = np.empty(count, dtype=np.int32)
+    rank[order] = np.arange(1, count + 1, dtype=np.int32)
+    labels[rows, cols] = rank[comp]
+    return labels, int(count)
 
 
 def nearest_cell(col: float, row: float) -> tuple[int, int]:

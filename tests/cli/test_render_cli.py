@@ -1,0 +1,281 @@
+"""``fluidplan render``, and the overlays of ``plan --overlay`` and ``run``."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from fluidplan.cli.main import main
+from fluidplan.core import generate
+
+
+def run_cli(argv, capsys):
+    """Run ``fluidplan ARGV`` in-process; returns (exit code, stdout, stderr)."""
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exc:
+        main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return exc.value.code, out, err
+
+
+def _map_png(path, free):
+    Image.fromarray(np.where(free, 255, 0).astype(np.uint8), "L").save(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory):
+    """A 48 x 36 map, its potential, a plan of three starts and a shaped-robot run."""
+    d = tmp_path_factory.mktemp("render")
+    free = np.ones((36, 48), dtype=bool)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+    free[12:24, 18:26] = False
+    _map_png(d / "map.png", free)
+    big = np.ones((60, 80), dtype=bool)
+    big[0, :] = big[-1, :] = big[:, 0] = big[:, -1] = False
+    _map_png(d / "big.png", big)
+    (d / "scen.yaml").write_text(
+        "version: 1\nmap: map.png\ngoal: [42, 30]\nrobots:\n"
+        "  - {name: cart, start: [6, 6, 0], shape: {type: rectangle, length: 6, width: 3}}\n"
+        "  - {name: scout, start: [6, 30]}\n")
+    (d / "other.yaml").write_text("version: 1\nmap: big.png\ngoal: [70, 50]\n")
+    for argv in (["solve", d / "map.png", "--goal", "42,30", "-o", d / "pot.npz", "-q"],
+                 ["plan", "--reuse", d / "pot.npz", "--start", "4,4", "--start", "4,32",
+                  "--start", "30,4", "-o", d / "plan", "--overlay", d / "plan.png", "-q"],
+                 ["solve", d / "big.png", "--goal", "70,50", "-o", d / "big.npz", "-q"],
+                 ["plan", "--reuse", d / "big.npz", "--start", "75,55", "-o", d / "bigplan",
+                  "-q"],
+                 ["run", d / "scen.yaml", "-o", d / "run", "-q"]):
+        with pytest.raises(SystemExit) as exc:
+            main([str(a) for a in argv])
+        assert exc.value.code == 0, argv
+    return d
+
+
+# -- help and the happy path ------------------------------------------------------------
+
+def test_help_has_an_example(capsys):
+    code, out, err = run_cli(["render", "--help"], capsys)
+    assert code == 0
+    assert "Examples:" in out and "fluidplan render" in out
+    for opt in ("--paths", "--layers", "--scale", "-s, --scenario", "--json", "-q"):
+        assert opt in out
+
+
+def test_render_writes_a_png_and_says_so(work, tmp_path, capsys):
+    target = tmp_path / "o.png"
+    code, out, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                              "-o", target], capsys)
+    assert code == 0, err
+    assert err == ""
+    assert out.startswith(f"wrote {target}: ") and "3 paths" in out
+    with Image.open(target) as im:
+        assert im.format == "PNG" and im.size == (48 * 8, 36 * 8)
+
+
+def test_scale_3_is_exactly_3w_by_3h(work, tmp_path, capsys):
+    target = tmp_path / "s3.png"
+    code, _, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                            "--scale", "3", "-o", target], capsys)
+    assert code == 0, err
+    with Image.open(target) as im:
+        assert im.size == (3 * 48, 3 * 36)
+
+
+def test_json_reports_what_was_drawn(work, tmp_path, capsys):
+    target = tmp_path / "j.png"
+    code, out, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                              "--layers", "paths,map", "--scale", "2", "-o", target, "--json"],
+                             capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["layers"] == ["map", "paths"]
+    assert (doc["width"], doc["height"], doc["scale"]) == (96, 72, 2)
+    assert doc["paths"] == 3 and doc["output"] == str(target)
+    assert doc["color_scale"] is None and doc["warnings"] == []
+
+
+def test_quiet_prints_nothing(work, tmp_path, capsys):
+    code, out, err = run_cli(["render", work / "pot.npz", "-o", tmp_path / "q.png", "-q"],
+                             capsys)
+    assert (code, out, err) == (0, "", "")
+    assert (tmp_path / "q.png").exists()
+
+
+def test_two_identical_calls_give_identical_bytes(work, tmp_path, capsys):
+    for name in ("a.png", "b.png"):
+        code, _, err = run_cli(["render", work / "pot.npz", "--paths",
+                                work / "plan/paths.csv", "-o", tmp_path / name, "-q"], capsys)
+        assert code == 0, err
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+
+
+def test_layers_change_the_picture(work, tmp_path, capsys):
+    pics = {}
+    for layers in ("map", "map,paths", "map,potential", "map,contours", "map,flow"):
+        target = tmp_path / f"{layers.replace(',', '_')}.png"
+        code, _, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                                "--layers", layers, "--scale", "2", "-o", target, "-q"], capsys)
+        assert code == 0, err
+        pics[layers] = np.asarray(Image.open(target).convert("RGB"))
+    base = pics.pop("map")
+    for layers, pic in pics.items():
+        assert not np.array_equal(pic, base), layers
+
+
+def test_scenario_gives_the_robots_layer_its_shapes(work, tmp_path, capsys):
+    args = ["render", work / "run/potential.npz", "--paths", work / "run/paths.csv",
+            "--layers", "map,paths,robots", "--scale", "4", "--json"]
+    code, out, err = run_cli(args + ["-o", tmp_path / "plain.png"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["footprints"] == 0  # paths.csv carries no shapes
+    code, out, err = run_cli(args + ["-s", work / "scen.yaml", "-o", tmp_path / "shaped.png"],
+                             capsys)
+    assert code == 0, err
+    assert json.loads(out)["footprints"] >= 2
+    plain = np.asarray(Image.open(tmp_path / "plain.png"))
+    shaped = np.asarray(Image.open(tmp_path / "shaped.png"))
+    assert (np.any(plain != shaped, axis=2)).sum() > 100
+
+
+def test_plan_overlay_and_run_overlay_use_the_renderer(work):
+    for png in (work / "plan.png", work / "run/overlay.png"):
+        with Image.open(png) as im:
+            assert im.format == "PNG" and im.size == (48 * 8, 36 * 8)
+            colours = len(np.unique(np.asarray(im.convert("RGB")).reshape(-1, 3), axis=0))
+        assert colours > 100  # the potential, not just the map
+
+
+# -- bad input --------------------------------------------------------------------------
+
+def _bad_cases(work, tmp):
+    skew = tmp / "skew.csv"
+    lines = (work / "plan/paths.csv").read_text().splitlines()
+    head, first, *rest = lines
+    cells = first.split(",")
+    cells[2] = str(float(cells[2]) + 7.0)  # x no longer matches col
+    skew.write_text("\n".join([head, ",".join(cells), *rest]) + "\n")
+    pot = work / "pot.npz"
+    return {
+        "missing potential": (["render", tmp / "nope.npz"], "nope.npz"),
+        "missing paths": (["render", pot, "--paths", tmp / "none.csv"], "none.csv"),
+        "paths of a bigger map": (["render", pot, "--paths", work / "bigplan/paths.csv"],
+                                  "off the potential's 48 x 36 map"),
+        "col,row inconsistent": (["render", pot, "--paths", skew], "does not match col,row"),
+        "not a paths file": (["render", pot, "--paths", work / "scen.yaml"], "not a paths.csv"),
+        "unknown layer": (["render", pot, "--layers", "map,heat"], "--layers"),
+        "no layer": (["render", pot, "--layers", ","], "--layers"),
+        "scale 0": (["render", pot, "--scale", "0"], "--scale"),
+        "scale text": (["render", pot, "--scale", "big"], "--scale"),
+        "colour scale": (["render", pot, "--color-scale", "cubic"], "--color-scale"),
+        "legend": (["render", pot, "--legend", "left"], "--legend"),
+        "scenario of another map": (["render", pot, "-s", work / "other.yaml"], "another map"),
+        "a potential that is not one": (["render", work / "map.png"], "map.png"),
+    }
+
+
+CASES = ["missing potential", "missing paths", "paths of a bigger map", "col,row inconsistent",
+         "not a paths file", "unknown layer", "no layer", "scale 0", "scale text",
+         "colour scale", "legend", "scenario of another map", "a potential that is not one"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_input_exits_2_with_one_clear_line_and_no_image(work, tmp_path, capsys, case):
+    argv, needle = _bad_cases(work, tmp_path)[case]
+    target = tmp_path / "out" / "overlay.png"
+    code, out, err = run_cli(argv + ["-o", target], capsys)
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("fluidplan: error: ")
+    assert needle in lines[0]
+    assert "Traceback" not in err
+    assert not target.exists()
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_output_never_overwrites_an_input(work, tmp_path, capsys):
+    pot = tmp_path / "pot.npz"
+    pot.write_bytes((work / "pot.npz").read_bytes())
+    code, out, err = run_cli(["render", pot, "-o", pot], capsys)
+    assert code == 2 and "overwrite an input" in err
+    assert pot.read_bytes() == (work / "pot.npz").read_bytes()
+
+
+def test_poses_on_obstacles_are_drawn_with_a_warning(work, tmp_path, capsys):
+    csv = tmp_path / "wall.csv"
+    csv.write_text("path_id,step,x,y,theta,col,row,phi,speed,time\n"
+                   "p,0,20,15,0,20,15,1,1,0\np,1,30,15,0,30,15,1,1,1\n")
+    code, out, err = run_cli(["render", work / "pot.npz", "--paths", csv,
+                              "-o", tmp_path / "w.png"], capsys)
+    assert code == 0
+    assert "warning" in err and "obstacle" in err
+    assert (tmp_path / "w.png").exists()
+
+
+def test_a_real_process_fails_cleanly(work, tmp_path):
+    target = tmp_path / "x.png"
+    proc = subprocess.run([sys.executable, "-m", "fluidplan.cli.main", "render",
+                           str(work / "pot.npz"), "--layers", "map,heat", "-o", str(target)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stdout == ""
+    assert proc.stderr.count("\n") == 1 and "unknown layer 'heat'" in proc.stderr
+    assert not target.exists()
+
+
+def test_a_real_process_renders(work, tmp_path):
+    target = tmp_path / "ok.png"
+    proc = subprocess.run([sys.executable, "-m", "fluidplan.cli.main", "render",
+                           str(work / "pot.npz"), "--paths", str(work / "plan/paths.csv"),
+                           "--scale", "1", "-o", str(target)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert Image.open(target).size == (48, 36)
+
+
+def test_generated_maps_render_too(tmp_path, capsys):
+    _map_png(tmp_path / "maze.png", generate.maze(41, 41, corridor=3, wall=1, seed=1))
+    free = generate.maze(41, 41, corridor=3, wall=1, seed=1)
+    r, c = np.argwhere(free)[0]
+    code, _, err = run_cli(["solve", tmp_path / "maze.png", "--goal", f"{c},{r}",
+                            "-o", tmp_path / "m.npz", "-q"], capsys)
+    assert code == 0, err
+    code, out, err = run_cli(["render", tmp_path / "m.npz", "-o", tmp_path / "m.png", "--json"],
+                             capsys)
+    assert code == 0, err
+    assert json.loads(out)["color_scale"] in ("linear", "log", "rank")
+
+
+def test_a_ros_map_in_the_world_frame(tmp_path, capsys):
+    """x, y are metres in the world frame there: the check of x,y against col,row uses it,
+    and a paths file of a map of another height no longer lines up."""
+    for name, rows in (("ros", 30), ("tall", 40)):
+        free = np.ones((rows, 40), dtype=bool)
+        free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+        _map_png(tmp_path / f"{name}.png", free)
+        (tmp_path / f"{name}.yaml").write_text(
+            f"image: {name}.png\nresolution: 0.1\norigin: [-2.0, -1.0, 0.0]\n"
+            "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+        for argv in (["solve", tmp_path / f"{name}.yaml", "--goal", "1.5,0.5",
+                      "-o", tmp_path / f"{name}.npz", "-q"],
+                     ["plan", "--reuse", tmp_path / f"{name}.npz", "--start", "-1.5,1.2",
+                      "-o", tmp_path / name, "-q"]):
+            code, _, err = run_cli(argv, capsys)
+            assert code == 0, (argv, err)
+    code, out, err = run_cli(["render", tmp_path / "ros.npz", "--paths",
+                              tmp_path / "ros/paths.csv", "-o", tmp_path / "ok.png", "--json"],
+                             capsys)
+    assert code == 0, err
+    assert json.loads(out)["paths"] == 1
+    target = tmp_path / "bad.png"
+    code, out, err = run_cli(["render", tmp_path / "ros.npz", "--paths",
+                              tmp_path / "tall/paths.csv", "-o", target], capsys)
+    assert code == 2 and out == "" and not target.exists()
+    assert "tall/paths.csv" in err and "world frame" in err

@@ -86,17 +86,9 @@ def _cells_touching(poly: np.ndarray, half: float) -> np.ndarray:
     # vertices inside a square
     for vx, vy in poly:
         hit |= (np.abs(vx - cx) <= half) & (np.abs(vy - cy) <= half)
-    # square centre inside the polygon (even-odd rule)
-    inside = np.zeros(cx.size, dtype=bool)
+    # square centre inside the polygon
+    hit |= _inside(poly, cx, cy)
     n = len(poly)
-    for i in range(n):
-        x1, y1 = poly[i]
-        x2, y2 = poly[(i + 1) % n]
-        if y1 != y2:
-            crosses = (y1 > cy) != (y2 > cy)
-            xc = x1 + (cy - y1) * (x2 - x1) / (y2 - y1)
-            inside ^= crosses & (xc > cx)
-    hit |= inside
     # edges crossing a square: Liang-Barsky clip of each edge against every square
     for i in range(n):
         x1, y1 = poly[i]
@@ -595,13 +587,19 @@ def _poly_square_distance(poly: np.ndarray, bx: np.ndarray, by: np.ndarray) -> n
             t = np.clip(((px_ - ax) * ux + (py_ - ay) * uy) / ll, 0.0, 1.0)
             d = np.minimum(d, np.hypot(px_ - (ax + t * ux), py_ - (ay + t * uy)))
     # overlap: a square centre inside the polygon, or touching (distance 0 already)
-    inside = np.zeros(bx.size, dtype=bool)
+    d[_inside(poly, bx, by)] = 0.0
+    return d
+
+
+def _inside(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Even-odd rule: which points ``(x, y)`` lie inside the polygon."""
+    inside = np.zeros(x.size, dtype=bool)
+    n = len(poly)
     for i in range(n):
         x1, y1 = poly[i]
         x2, y2 = poly[(i + 1) % n]
         if y1 != y2:
-            crosses = (y1 > by) != (y2 > by)
-            xc = x1 + (by - y1) * (x2 - x1) / (y2 - y1)
-            inside ^= crosses & (xc > bx)
-    d[inside] = 0.0
-    return d
+            crosses = (y1 > y) != (y2 > y)
+            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+            inside ^= crosses & (xc > x)
+    return inside

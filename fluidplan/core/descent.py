@@ -45,7 +45,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from .geometry import obstacles, segments_valid
 from .problem import Robot, SpeedOptions
-from .speed import reference_gradient, speed_profile
+from .speed import reference_gradient, speed_profile, speed_profiles
 
 __all__ = ["Path", "plan", "DescentField", "STATUSES", "REACHED", "UNREACHABLE",
            "START_BLOCKED", "STUCK", "NO_FEASIBLE_POSE"]
@@ -688,20 +688,6 @@ def clearance_field(solved: np.ndarray) -> np.ndarray:
     return np.maximum(d - 0.5, 0.0)
 
 
-def headings(x: np.ndarray, y: np.ndarray, theta0: float | None = None) -> np.ndarray:
-    """Heading (degrees, CCW on screen) of the motion at each pose."""
-    n = x.size
-    th = np.zeros(n)
-    if n >= 2:
-        dx, dy = np.diff(x), np.diff(y)
-        seg = np.degrees(np.arctan2(-dy, dx))
-        th[1:] = seg
-        th[0] = seg[0] if theta0 is None else theta0
-    elif theta0 is not None:
-        th[:] = theta0
-    return th
-
-
 def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
          tighten_paths: bool = True, speed: SpeedOptions | None = None,
          max_steps: int | None = None, resample_spacing: float = 1.0) -> list[Path]:
@@ -775,16 +761,19 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
         if clear is None:
             clear = clearance_field(field.solved)
         per_start = (time.perf_counter() - tb) / max(len(batch), 1)
+        done = []
         for j, i in enumerate(batch):
-            rb = robots[i]
             if not ok[j]:
-                results[i] = _unreached(rb, STUCK, method, xs[j], ys[j])
+                results[i] = _unreached(robots[i], STUCK, method, xs[j], ys[j])
                 continue
-            px, py = xs[j], ys[j]
             if resample_spacing and tighten_paths:
-                px, py = resample(px, py, resample_spacing)
-            results[i] = _finish(field, rb, px, py, speed, clear, method, fb[j], per_start,
-                                 cell_size)
+                xs[j], ys[j] = resample(xs[j], ys[j], resample_spacing)
+            done.append(j)
+        finished = _finish_many(field, [robots[batch[j]] for j in done], [xs[j] for j in done],
+                                [ys[j] for j in done], speed, clear, method,
+                                [fb[j] for j in done], per_start, cell_size)
+        for j, p in zip(done, finished, strict=True):
+            results[batch[j]] = p
     for p in results:
         p.info.setdefault("planner_seconds", time.perf_counter() - t0)
     return results  # type: ignore[return-value]
@@ -906,9 +895,16 @@ def _unreached(rb: Robot, status: str, method: str, xs=None, ys=None) -> Path:
                 shape=rb.shape)
 
 
-def _finish(field: DescentField, rb: Robot, x, y, speed: SpeedOptions, clear, method: str,
-            fallbacks: int, seconds: float, cell_size: float = 1.0) -> Path:
+def _finish_many(field: DescentField, rbs: list[Robot], xs, ys, speed: SpeedOptions, clear,
+                 method: str, fallbacks, seconds: float, cell_size: float = 1.0) -> list[Path]:
+    """Potential, speed (Eq. 25), headings and clearance of many reached paths at once."""
+    if not rbs:
+        return []
     h, w = field.shape
+    lengths = np.array([x.size for x in xs])
+    bounds = np.concatenate([[0], np.cumsum(lengths)])
+    x = np.concatenate(xs)
+    y = np.concatenate(ys)
     rr = np.clip(np.floor(y + 0.5).astype(np.int64), 0, h - 1)
     cc = np.clip(np.floor(x + 0.5).astype(np.int64), 0, w - 1)
     phi = field.phi_inf[rr, cc]
@@ -916,10 +912,24 @@ def _finish(field: DescentField, rb: Robot, x, y, speed: SpeedOptions, clear, me
     # the potential at a pose: bilinear where it can be, the cell's value otherwise
     pb = _interp(field, field.phi_inf, x, y)
     phi = np.where(np.isfinite(pb), pb, phi)
-    spd, tm = speed_profile(x, y, phi, speed, field.g_ref, cell_size)
-    th = headings(x, y, rb.theta)
-    goal = (float(cc[-1]), float(rr[-1]))
-    return Path(name=rb.name, status=REACHED, x=x, y=y, theta=th, phi=phi, speed=spd, time=tm,
-                start=(rb.x, rb.y), goal=goal, seconds=seconds,
-                min_clearance=float(np.min(clear[rr, cc])), fallbacks=fallbacks,
-                method=method, shape=rb.shape)
+    spd, tm = speed_profiles(x, y, phi, bounds, speed, field.g_ref, cell_size)
+    # heading of the step arriving at each pose; the first pose: the start's theta or the
+    # heading of the first step
+    seg = np.degrees(np.arctan2(-np.diff(y), np.diff(x))) if x.size > 1 else np.zeros(0)
+    th = np.zeros(x.size)
+    th[1:] = seg
+    clearance = np.minimum.reduceat(clear[rr, cc], bounds[:-1])
+    out = []
+    for j, rb in enumerate(rbs):
+        a, b = bounds[j], bounds[j + 1]
+        t = th[a:b].copy()
+        if b - a >= 2:
+            t[0] = seg[a] if rb.theta is None else rb.theta
+        else:
+            t[:] = rb.theta if rb.theta is not None else 0.0
+        out.append(Path(name=rb.name, status=REACHED, x=x[a:b], y=y[a:b], theta=t,
+                        phi=phi[a:b], speed=spd[a:b], time=tm[a:b], start=(rb.x, rb.y),
+                        goal=(float(cc[b - 1]), float(rr[b - 1])), seconds=seconds,
+                        min_clearance=float(clearance[j]), fallbacks=int(fallbacks[j]),
+                        method=method, shape=rb.shape))
+    return out

@@ -23,7 +23,7 @@ import numpy as np
 
 from .problem import SpeedOptions
 
-__all__ = ["reference_gradient", "speed_profile", "RAMP_CELLS"]
+__all__ = ["reference_gradient", "speed_profile", "speed_profiles", "RAMP_CELLS"]
 
 #: Default length (cells) over which the robot accelerates from v_min to v_max.
 RAMP_CELLS = 5.0
@@ -58,25 +58,43 @@ def speed_profile(x: np.ndarray, y: np.ndarray, phi: np.ndarray, options: SpeedO
     cell).  The speed of pose ``i > 0`` is that of the step arriving at it; pose
     0 starts at ``v_min``.  ``time`` integrates ``ds / v``.
     """
+    return speed_profiles(x, y, phi, np.array([0, x.size]), options, g_ref, cell_size)
+
+
+def speed_profiles(x: np.ndarray, y: np.ndarray, phi: np.ndarray, bounds: np.ndarray,
+                   options: SpeedOptions, g_ref: float, cell_size: float = 1.0
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`speed_profile` for many paths at once.
+
+    ``x, y, phi`` hold the poses of every path one after the other; path ``j``
+    is ``[bounds[j], bounds[j + 1])``.
+    """
     n = x.size
     speed = np.full(n, options.min)
     time = np.zeros(n)
     if n < 2:
         return speed, time
-    ds = np.hypot(np.diff(x), np.diff(y)) * cell_size        # frame units
+    bounds = np.asarray(bounds, dtype=np.int64)
+    lengths = np.diff(bounds)
+    inner = np.ones(n - 1, dtype=bool)            # segment i joins poses i, i+1 of one path
+    inner[bounds[1:-1] - 1] = False
+    ds = np.hypot(np.diff(x), np.diff(y)) * cell_size     # frame units
+    ds[~inner] = 0.0
     dphi = np.abs(np.diff(phi))
     with np.errstate(divide="ignore", invalid="ignore"):
-        g = dphi / (ds / cell_size) / g_ref                   # Eq. (25), per unit length
+        g = dphi / (ds / cell_size) / g_ref                # Eq. (25), per unit length
         v = np.where(g > 0, options.alpha / g, options.max)
-    v = np.clip(v, options.min, options.max)
     accel = options.accel or options.max ** 2 / (2.0 * RAMP_CELLS * cell_size)
-    s = np.concatenate([[0.0], np.cumsum(ds)])
-    total = s[-1]
+    cs = np.concatenate([[0.0], np.cumsum(ds)])
+    s = cs[:n] - np.repeat(cs[bounds[:-1]], lengths)      # distance from each path's start
+    total = np.repeat(cs[bounds[1:] - 1] - cs[bounds[:-1]], lengths)
     ramp_up = np.sqrt(options.min ** 2 + 2.0 * accel * s[1:])
-    ramp_down = np.sqrt(options.min ** 2 + 2.0 * accel * np.maximum(total - s[:-1], 0.0))
-    v = np.minimum(v, np.minimum(ramp_up, ramp_down))
+    ramp_down = np.sqrt(options.min ** 2 + 2.0 * accel * np.maximum(total[:-1] - s[:-1], 0.0))
+    v = np.minimum(np.clip(v, options.min, options.max), np.minimum(ramp_up, ramp_down))
     v = np.clip(v, options.min, options.max)
-    speed[1:] = v
+    speed[1:] = np.where(inner, v, speed[1:])
     with np.errstate(divide="ignore", invalid="ignore"):
-        time[1:] = np.cumsum(np.where(ds > 0, ds / v, 0.0))
+        dt = np.where(inner & (ds > 0), ds / v, 0.0)
+    ct = np.concatenate([[0.0], np.cumsum(dt)])
+    time[:] = ct[:n] - np.repeat(ct[bounds[:-1]], lengths)
     return speed, time

@@ -120,11 +120,23 @@ class ModelError(InputError):
 class ConvergenceError(FluidplanError):
     """A solver (and its fallback) did not reach the requested tolerance (exit 4)."""
 
-    def __init__(self, message: str, *, residual: float, tol: float, solver: str) -> None:
+    def __init__(self, message: str, *, residual: float, tol: float, solver: str,
+                 path: Any = None) -> None:
+        self.message = message
         self.residual = residual
         self.tol = tol
         self.solver = solver
-        super().__init__(
-            f"{message}: solver {solver!r} reached relative residual {residual:.3e}, "
-            f"tolerance {tol:.1e}"
-        )
+        self.path = None if path is None else str(path)
+        super().__init__(self.__str__())
+
+    def __str__(self) -> str:
+        where = f"{self.path}: " if self.path is not None else ""
+        return (f"{where}{self.message}: solver {self.solver!r} reached relative residual "
+                f"{self.residual:.3e}, tolerance {self.tol:.1e}")
+
+    def at(self, *, path: Any = None, line: int | None = None) -> ConvergenceError:
+        """Name the map that did not converge, if not known yet; returns self."""
+        if self.path is None and path is not None:
+            self.path = str(path)
+        self.args = (self.__str__(),)
+        return self

@@ -6,6 +6,8 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from ..api import problem_from_map
 from ..core.potential import estimate_solve_bytes
 from ..core.problem import Endpoint, Problem, SolverOptions
@@ -36,7 +38,8 @@ def resolve_problem(map_arg, scenario_arg, goal_arg, *, source_model=None, solve
             try:
                 col, row = check_point_on_map(problem.grid, problem.frame, xy, "goal")
             except InputError as exc:
-                raise InputError(exc.message, key="--goal", value=goal_arg) from None
+                raise InputError(exc.message, key="--goal", value=goal_arg,
+                                 path=scenario.map.path) from None
             problem = replace(problem, sinks=(Endpoint(col, row, -1.0),))
     else:
         if map_arg is None:
@@ -45,7 +48,10 @@ def resolve_problem(map_arg, scenario_arg, goal_arg, *, source_model=None, solve
             raise InputError("without a scenario, --goal X,Y is required", key="--goal")
         loaded = load_map(map_arg)
         xy = parse_point_arg(goal_arg, option="--goal", allow_theta=False)
-        problem = problem_from_map(loaded, xy)
+        try:
+            problem = problem_from_map(loaded, xy)
+        except InputError as exc:
+            raise exc.at(path=loaded.path) from None     # name the map the goal is off
         map_path = loaded.path
     kw = {}
     if solver is not None:
@@ -79,8 +85,29 @@ def available_memory() -> int | None:
 
 
 def guard_memory(problem: Problem, max_memory: str | None) -> int:
-    """Refuse a solve whose memory estimate exceeds the limit, before allocating it."""
+    """Refuse a solve whose memory estimate exceeds the limit, before allocating it.
+
+    The cheap bounds come first: the map's size alone (a refusal without
+    labelling its regions, which costs 4+ bytes a cell itself), then every
+    free cell; only when the limit falls in between are the goal's regions
+    counted for the exact estimate.
+    """
     grid = problem.grid
+    limit = parse_size(max_memory) if max_memory else available_memory()
+    src = "--max-memory" if max_memory else "available memory"
+
+    def refuse(need: int, what: str):
+        return ResourceError(
+            f"solving this map needs about {_gib(need)} GiB ({what}) but the limit is "
+            f"{_gib(limit)} GiB ({src})", path=grid.source)
+
+    floor = estimate_solve_bytes(grid.shape, 0)
+    if limit is not None and floor > limit:
+        raise refuse(floor, f"at the least, for its {grid.width} x {grid.height} cells alone")
+    n_free = int(np.count_nonzero(grid.free))
+    upper = estimate_solve_bytes(grid.shape, n_free)
+    if limit is None or upper <= limit:
+        return upper
     labels = grid.regions
     n = 0
     seen = set()
@@ -88,23 +115,31 @@ def guard_memory(problem: Problem, max_memory: str | None) -> int:
         lab = grid.region_of(s.cell)
         if lab and lab not in seen:
             seen.add(lab)
-            n += int((labels == lab).sum())
+            n += int(np.count_nonzero(labels == lab))
     need = estimate_solve_bytes(grid.shape, n)
-    limit = parse_size(max_memory) if max_memory else available_memory()
-    if limit is not None and need > limit:
-        src = "--max-memory" if max_memory else "available memory"
-        raise ResourceError(
-            f"solving this map needs about {need / 2**30:.2f} GiB ({n:,} free cells) but the "
-            f"limit is {limit / 2**30:.2f} GiB ({src})", path=grid.source)
+    if need > limit:
+        raise refuse(need, f"{n:,} free cells to solve in a {grid.width} x {grid.height} map")
     return need
+
+
+def _gib(nbytes: int) -> str:
+    """Bytes in GiB with three significant digits: 9.54, 0.0012."""
+    return f"{nbytes / 2**30:.3g}"
 
 
 def refuse_overwrite_inputs(outputs, inputs) -> None:
     """Never overwrite an input with an output (data is never lost)."""
     ins = {Path(p).resolve() for p in inputs if p is not None}
+    outs: set[Path] = set()
     for out in outputs:
-        if out is not None and Path(out).resolve() in ins:
+        if out is None:
+            continue
+        resolved = Path(out).resolve()
+        if resolved in ins:
             raise InputError("output would overwrite an input file", path=out)
+        if resolved in outs:        # e.g. --overlay OUTDIR/paths.csv
+            raise InputError("two outputs would be written to the same file", path=out)
+        outs.add(resolved)
 
 
 def solver_opts(problem: Problem) -> SolverOptions:
@@ -125,6 +160,9 @@ def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
     for n, text in enumerate(start_args or (), start=1):
         vals = parse_point_arg(text, option="--start", allow_theta=True)
         col, row = frame.to_grid(vals[0], vals[1])
+        if not (np.isfinite(col) and np.isfinite(row)):
+            raise InputError("the start lies too far off the map to convert to cells",
+                             key="--start", value=text)
         theta = float(frame.theta_to_grid(vals[2])) if len(vals) > 2 else None
         name = f"{prefix}{n}"
         while name in taken:

@@ -68,18 +68,27 @@ def main(argv=None) -> None:
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     code: int = ExitCode.OK
     try:
-        rv = cli.main(args=argv, prog_name="fluidplan", standalone_mode=False)
+        rv = _invoke(argv)
         code = int(rv) if isinstance(rv, int) else ExitCode.OK
     except click.exceptions.Exit as exc:
         code = exc.exit_code
     except click.exceptions.Abort:
         click.echo("fluidplan: interrupted", err=True)
         code = ExitCode.SIGINT
+    except click.exceptions.NoArgsIsHelpError as exc:
+        exc.show()                          # a bare ``fluidplan``: the help, as click does
+        code = ExitCode.BAD_INPUT
+    except click.UsageError as exc:
+        click.echo(_usage_line(exc, argv), err=True)
+        code = ExitCode.BAD_INPUT
     except click.ClickException as exc:
-        exc.show()
+        click.echo(f"fluidplan: error: {exc.format_message()}", err=True)
         code = ExitCode.BAD_INPUT
     except KeyboardInterrupt:
-        click.echo("fluidplan: interrupted (SIGINT); no partial output was left", err=True)
+        # on a terminal, first end the line the ``^C`` echo is on; in a pipe, one line only
+        lead = "\n" if _isatty(sys.stderr) else ""
+        click.echo(f"{lead}fluidplan: interrupted (SIGINT); no partial output was left",
+                   err=True)
         code = ExitCode.SIGINT
     except Terminated:
         click.echo("fluidplan: terminated (SIGTERM); no partial output was left", err=True)
@@ -112,6 +121,35 @@ def main(argv=None) -> None:
         cleanup_temporaries()
         signal.signal(signal.SIGTERM, previous)
     sys.exit(int(code))
+
+
+def _invoke(argv):
+    """``cli.main(standalone_mode=False)`` without its ``KeyboardInterrupt`` handling.
+
+    click turns Ctrl-C into :class:`click.Abort` after printing a blank line on
+    stderr; we want the interrupt itself (exit 130, one line), so we make the
+    context and invoke the group the way ``click.Command.main`` does.
+    """
+    with cli.make_context("fluidplan", argv) as ctx:
+        return cli.invoke(ctx)
+
+
+def _usage_line(exc: click.UsageError, argv) -> str:
+    """A usage error in one line: ``fluidplan solve: error: ... (see ... --help)``."""
+    if exc.ctx is not None:
+        cmd = exc.ctx.command_path
+    else:   # some parser errors carry no context: name the subcommand from argv
+        sub = next((a for a in argv if a in cli.commands), None)
+        cmd = f"fluidplan {sub}" if sub else "fluidplan"
+    msg = " ".join(exc.format_message().split())
+    return f"{cmd}: error: {msg} (see '{cmd} --help')"
+
+
+def _isatty(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):
+        return False
 
 
 class _suppress:

@@ -9,6 +9,7 @@ import click
 
 from ..api import Potential
 from ..errors import InputError
+from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
 from .inputs import collect_starts, refuse_overwrite_inputs
 from .options import common, json_option, planner_option, quiet_option, scenario_option
@@ -64,10 +65,12 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
         raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "
                          "with robots or starts")
     out = Path(outdir)
-    refuse_overwrite_inputs([out / "paths.csv", out / "summary.csv", overlay],
-                            [potential_path, scenario, starts_file])
+    targets = [out / "paths.csv", out / "summary.csv", overlay]
+    refuse_overwrite_inputs(targets, [potential_path, scenario, starts_file])
+    preflight_outputs(targets)
     planner = scen.problem.planner if scen is not None else None
     speed = scen.problem.speed if scen is not None else None
-    return write_plan_outputs(pot, starts, frame, out, method=method, planner=planner,
-                              speed=speed, overlay=overlay, as_json=as_json, quiet=quiet,
-                              t0=t0)
+    with output_batch():    # all of paths.csv, summary.csv and the overlay, or none
+        return write_plan_outputs(pot, starts, frame, out, method=method, planner=planner,
+                                  speed=speed, overlay=overlay, as_json=as_json,
+                                  quiet=quiet, t0=t0)

@@ -8,7 +8,8 @@ from pathlib import Path
 import click
 
 from ..api import solve
-from ..errors import InputError
+from ..errors import ConvergenceError, InputError
+from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
 from .inputs import guard_memory, refuse_overwrite_inputs
 from .options import common, json_option, max_memory_option, quiet_option
@@ -46,15 +47,21 @@ def command(scenario, outdir, max_memory, as_json, quiet):
     out = Path(outdir)
     targets = [out / n for n in ("potential.npz", "paths.csv", "summary.csv", "overlay.png")]
     refuse_overwrite_inputs(targets, [scenario, scen.map.path, scen.starts_path])
+    preflight_outputs(targets)
     problem = scen.problem
     guard_memory(problem, max_memory)
     progress = Progress("solving", quiet=quiet or as_json)
     try:
         pot = solve(problem, callback=progress)
+    except InputError as exc:               # e.g. Eq. (2) per region (seed's point model)
+        raise exc.at(path=scenario) from None
+    except ConvergenceError as exc:
+        raise exc.at(path=scen.map.path) from None
     finally:
         progress.done()
-    pot.save(out / "potential.npz", map_path=scen.map.path)
-    return write_plan_outputs(pot, starts, scen.frame, out, planner=problem.planner,
-                              speed=problem.speed, overlay=out / "overlay.png",
-                              as_json=as_json, quiet=quiet, t0=t0,
-                              extra_outputs={"potential": str(out / "potential.npz")})
+    with output_batch():    # the four outputs of a run are committed together, or none
+        pot.save(out / "potential.npz", map_path=scen.map.path)
+        return write_plan_outputs(pot, starts, scen.frame, out, planner=problem.planner,
+                                  speed=problem.speed, overlay=out / "overlay.png",
+                                  as_json=as_json, quiet=quiet, t0=t0,
+                                  extra_outputs={"potential": str(out / "potential.npz")})

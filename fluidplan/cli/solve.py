@@ -7,6 +7,8 @@ import time
 import click
 
 from ..api import solve
+from ..errors import ConvergenceError, InputError
+from ..io.atomic import preflight_outputs
 from .inputs import guard_memory, refuse_overwrite_inputs, resolve_problem
 from .options import (
     common,
@@ -50,11 +52,15 @@ def command(map_path, scenario, output, goal, solver, source_model, tol, max_mem
     problem, scen, map_file = resolve_problem(map_path, scenario, goal,
                                               source_model=source_model, solver=solver, tol=tol)
     refuse_overwrite_inputs([output], [map_file, scenario, map_path])
+    preflight_outputs([output])
     guard_memory(problem, max_memory)
     t0 = time.perf_counter()
     progress = Progress("solving", quiet=quiet or as_json)
     try:
         pot = solve(problem, callback=progress)
+    except (InputError, ConvergenceError) as exc:   # Eq. (2) per region, or no convergence
+        where = scenario if scenario is not None and isinstance(exc, InputError) else map_file
+        raise exc.at(path=where) from None
     finally:
         progress.done()
     meta = pot.save(output, map_path=map_file)

@@ -22,10 +22,14 @@ from .yamlio import read_text
 __all__ = ["read_starts", "parse_starts_text", "parse_point_arg", "START_COLUMNS"]
 
 START_COLUMNS = ("x", "y", "theta", "name")
+#: The largest coordinate we accept (beyond it, frame conversions overflow float64).
+MAX_COORDINATE = 1e15
 
 
 def _number(text: str, column: str, line: int, path) -> float:
     try:
+        if "_" in text:         # float() reads "3_0" as 30; no CSV writer means that
+            raise ValueError(text)
         v = float(text)
     except ValueError:
         raise StartsError(f"column {column!r} is not a number", path=path, line=line,
@@ -33,15 +37,16 @@ def _number(text: str, column: str, line: int, path) -> float:
     if not math.isfinite(v):
         raise StartsError(f"column {column!r} must be finite", path=path, line=line,
                           value=text)
+    if abs(v) > MAX_COORDINATE:
+        raise StartsError(f"column {column!r} must be at most {MAX_COORDINATE:g} in size",
+                          path=path, line=line, value=text)
     return v
 
 
 def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
                       prefix: str = "start") -> list[Robot]:
     """Parse start-CSV text into point robots in grid coordinates."""
-    rows = list(csv.reader(io.StringIO(text)))
-    # line numbers: csv.reader consumes one physical line per row for our simple files
-    numbered = [(i + 1, r) for i, r in enumerate(rows) if any(c.strip() for c in r)]
+    numbered = _numbered_rows(text, path)
     if not numbered:
         raise StartsError("start list is empty (expected a header x,y[,theta][,name])",
                           path=path)
@@ -75,6 +80,9 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
         name = row[index["name"]].strip() if "name" in index else ""
         if not name:
             name = f"{prefix}{n}"
+        if any(ord(ch) < 32 or ord(ch) == 127 for ch in name):
+            raise StartsError("a start name must not hold control characters (a line break, "
+                              "a tab...)", path=path, line=line, value=name)
         if name in names:
             raise StartsError(f"duplicate start name {name!r} (first on line {names[name]})",
                               path=path, line=line, value=name)
@@ -83,7 +91,33 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
                               line=line, value=name)
         names[name] = line
         col, rowc = frame.to_grid(x, y)
+        if not (math.isfinite(col) and math.isfinite(rowc)):
+            raise StartsError("the start lies too far off the map to convert to cells",
+                              path=path, line=line, value=[x, y])
         out.append(Robot(name=name, x=float(col), y=float(rowc), theta=theta))
+    return out
+
+
+def _numbered_rows(text: str, path) -> list[tuple[int, list[str]]]:
+    """The non-blank rows of CSV text, each with the line it starts on (1-based).
+
+    Any line ending (LF, CRLF, CR) is accepted; a quoted field may span lines,
+    so the line of a row is counted from the reader, not from the row's index.
+    An unterminated quote is an error rather than a field running to the end.
+    """
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    out = []
+    line = 1
+    while True:
+        try:
+            row = next(reader)
+        except StopIteration:
+            break
+        except csv.Error as exc:
+            raise StartsError(f"not valid CSV ({exc})", path=path, line=line) from None
+        if any(c.strip() for c in row):
+            out.append((line, row))
+        line = reader.line_num + 1
     return out
 
 
@@ -112,10 +146,15 @@ def parse_point_arg(text: str, *, option: str, allow_theta: bool) -> tuple[float
     vals = []
     for p in parts:
         try:
+            if "_" in p:
+                raise ValueError(p)
             v = float(p)
         except ValueError:
             raise StartsError(f"{option} must be {form} with numbers", value=text) from None
         if not math.isfinite(v):
             raise StartsError(f"{option} values must be finite", value=text)
+        if abs(v) > MAX_COORDINATE:
+            raise StartsError(f"{option} values must be at most {MAX_COORDINATE:g} in size",
+                              value=text)
         vals.append(v)
     return tuple(vals)

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..core.grid import Frame, nearest_cell
 from ..core.problem import (
     PLANNERS,
@@ -42,6 +44,9 @@ PLANNER_KEYS = ("method", "rho", "tighten", "max_steps")
 SPEED_KEYS = ("alpha", "min", "max", "accel")
 ROBOT_KEYS = ("name", "start", "shape")
 ENDPOINT_KEYS = ("at", "rate")
+#: No scenario number is larger than this in size (metres, cells, rates, iterations...):
+#: beyond it, squares and coordinate conversions overflow float64.
+MAX_MAGNITUDE = 1e15
 SHAPE_KEYS = {"rectangle": ("type", "length", "width"), "polygon": ("type", "points"),
               "circle": ("type", "radius")}
 
@@ -95,9 +100,14 @@ class _Reader:
             raise self.fail("must be a number", key, value)
         if integer and not (isinstance(value, int) or float(value).is_integer()):
             raise self.fail("must be an integer", key, value)
-        v = float(value)
+        try:
+            v = float(value)
+        except OverflowError:           # an int too large for a float
+            v = math.inf
         if not math.isfinite(v):
             raise self.fail("must be a finite number", key, value)
+        if abs(v) > MAX_MAGNITUDE:
+            raise self.fail(f"must be at most {MAX_MAGNITUDE:g} in size", key, value)
         if positive and v <= 0:
             raise self.fail("must be positive", key, value)
         if lo is not None and v < lo:
@@ -129,6 +139,9 @@ class _Reader:
 def check_point_on_map(grid, frame: Frame, xy, what: str) -> tuple[float, float]:
     """Convert a frame point to grid coordinates; raise if it is off the map or blocked."""
     col, row = (float(v) for v in frame.to_grid(xy[0], xy[1]))
+    if not (math.isfinite(col) and math.isfinite(row)):
+        raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
+                         value=list(xy))
     r, c = nearest_cell(col, row)
     if not grid.in_bounds(r, c):
         raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
@@ -172,6 +185,26 @@ def _shape(rd: _Reader, value, key, cell_size: float) -> Shape:
         where = tuple(key) + tuple(p for p in sub.split(".") if p)
         raise rd.fail(exc.message, where, exc.value if exc.has_value else ...) from None
     return shape.scaled(1.0 / cell_size)
+
+
+def _check_fits(rd: _Reader, shape: Shape, grid, key, frame: Frame) -> None:
+    """Refuse a shape wider than the whole map: it fits nowhere, in no orientation.
+
+    Its diameter (the largest distance between two of its points) exceeding the
+    map's diagonal is certain proof, and usually a mistake of units (metres
+    for cells, or the reverse).
+    """
+    pts = shape.outline()
+    if shape.kind == "circle":
+        diameter = 2.0 * shape.radius
+    else:
+        diameter = float(np.max(np.hypot(*(pts[:, None, :] - pts[None, :, :]).T)))
+    diagonal = math.hypot(grid.width, grid.height)
+    if diameter > diagonal:
+        size = frame.length_from_grid(diameter)
+        raise rd.fail(f"the shape is {size:g} across, more than the whole map's diagonal "
+                      f"({frame.length_from_grid(diagonal):g}, {frame.kind} frame units): it "
+                      "fits nowhere (are its units the frame's?)", key)
 
 
 def _endpoints(rd: _Reader, value, key, grid, frame, sign: int) -> list[Endpoint]:
@@ -233,7 +266,8 @@ def _load_map_for(rd: _Reader, data: dict, base: Path) -> tuple[LoadedMap, Frame
         if kind_is_ros:
             raise rd.fail("a ROS map brings its own resolution; remove this key",
                           ("resolution",))
-        resolution = rd.number(data["resolution"], ("resolution",), positive=True)
+        resolution = rd.number(data["resolution"], ("resolution",), positive=True, lo=1e-9,
+                               hi=1e9)
     if "origin" in data:
         if kind_is_ros:
             raise rd.fail("a ROS map brings its own origin; remove this key", ("origin",))
@@ -325,6 +359,7 @@ def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
         shape = None
         if "shape" in item and item["shape"] is not None:
             shape = _shape(rd, item["shape"], k + ("shape",), frame.cell_size)
+            _check_fits(rd, shape, grid, k + ("shape",), frame)
         robots.append(Robot(name=name, x=col, y=row, theta=theta, shape=shape))
     return robots
 

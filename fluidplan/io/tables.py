@@ -28,6 +28,10 @@ SUMMARY_COLUMNS = ("path_id", "status", "steps", "length", "min_clearance", "sta
                    "start_y", "goal_x", "goal_y", "seconds")
 
 
+#: The columns that place a pose: a paths.csv must give them as finite numbers.
+_POSE_COLUMNS = frozenset(("step", "x", "y", "theta", "col", "row"))
+
+
 def _xy_decimals(frame: Frame) -> int:
     return int(np.clip(3 - math.floor(math.log10(frame.cell_size)), 3, 9))
 
@@ -52,13 +56,20 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
     xy = _xy_decimals(frame)
     cols = [
-        text_column([p.name for p in done], counts),
+        text_column([_csv_field(p.name) for p in done], counts),
         fixed_column(step, 0),
         fixed_column(x, xy), fixed_column(y, xy), fixed_column(theta, 3),
         fixed_column(col, 3), fixed_column(row, 3),
         fixed_column(phi, phi_dec), fixed_column(speed, 6), fixed_column(tm, 4),
     ]
     return header + join_columns(cols)
+
+
+def _csv_field(text: str) -> str:
+    """``text`` as one CSV field: quoted (RFC 4180) when it holds a comma, quote or break."""
+    if any(ch in text for ch in ',"\r\n') or text != text.strip():
+        return '"' + text.replace('"', '""') + '"'
+    return text
 
 
 def write_paths_csv(target, paths, frame: Frame) -> None:
@@ -128,18 +139,28 @@ def read_paths_csv(path) -> dict[str, dict[str, np.ndarray]]:
                     PATH_COLUMNS):
                 raise InputError(f"not a paths.csv: the header must be {','.join(PATH_COLUMNS)}",
                                  path=path, line=1)
-            for n, row in enumerate(reader, start=2):
+            n = reader.line_num + 1               # the line the next row starts on
+            for row in reader:
+                line, n = n, reader.line_num + 1  # a quoted field may span lines
                 if not row:
                     continue
                 if len(row) < len(PATH_COLUMNS):
-                    raise InputError(f"expected {len(PATH_COLUMNS)} values", path=path, line=n)
+                    raise InputError(f"expected {len(PATH_COLUMNS)} values", path=path,
+                                     line=line)
                 d = out.setdefault(row[0], {c: [] for c in PATH_COLUMNS[1:]})
                 for c, v in zip(PATH_COLUMNS[1:], row[1:], strict=False):
                     try:
-                        d[c].append(float(v))
+                        x = float(v)
                     except ValueError:
-                        raise InputError(f"column {c!r} is not a number", path=path, line=n,
-                                         value=v) from None
+                        raise InputError(f"column {c!r} is not a number", path=path,
+                                         line=line, value=v) from None
+                    if c in _POSE_COLUMNS and not math.isfinite(x):
+                        raise InputError(f"column {c!r} must be finite", path=path,
+                                         line=line, value=v)
+                    d[c].append(x)
+    except csv.Error as exc:
+        raise InputError(f"not valid CSV ({exc})", path=path,
+                         line=getattr(reader, "line_num", None)) from None
     except FileNotFoundError:
         raise InputError("paths file not found", path=path) from None
     except UnicodeDecodeError:

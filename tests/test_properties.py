@@ -17,8 +17,6 @@ tests/core/test_solvers.py.)
 
 from __future__ import annotations
 
-import csv
-import io
 import subprocess
 import sys
 import tempfile
@@ -164,13 +162,6 @@ BIG = maps(max_side=24)
 
 # -- determinism of the files -------------------------------------------------------------------
 
-def _summary_without_timing(data: bytes) -> list[list[str]]:
-    """summary.csv minus its ``seconds`` column, the planner's wall time (see the report)."""
-    rows = list(csv.reader(io.StringIO(data.decode())))
-    k = rows[0].index("seconds")
-    return [r[:k] + r[k + 1:] for r in rows]
-
-
 @pytest.fixture()
 def generated_scenario(tmp_path):
     from fluidplan.core.generate import rooms
@@ -206,13 +197,12 @@ def test_csv_and_png_outputs_are_byte_identical_across_runs(cli, generated_scena
     assert proc.returncode == 3, proc.stderr
     for f in ("paths.csv", "overlay.png"):
         assert (a / f).read_bytes() == (b / f).read_bytes(), f
-    assert _summary_without_timing((a / "summary.csv").read_bytes()) == \
-        _summary_without_timing((b / "summary.csv").read_bytes())
+    assert (a / "summary.csv").read_bytes() == (b / "summary.csv").read_bytes()
     # plan --reuse on either potential gives the same bytes again
     for d in (a, b):
         r = cli("plan", "--reuse", d / "potential.npz", "-s", generated_scenario, "-o",
                 d / "again", "--overlay", d / "again" / "overlay.png", "-q")
         assert r.code == 3, r.err
-    for f in ("paths.csv", "overlay.png"):
+    for f in ("paths.csv", "summary.csv", "overlay.png"):
         assert (a / "again" / f).read_bytes() == (b / "again" / f).read_bytes() == \
             (a / f).read_bytes(), f

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -15,6 +14,7 @@ from ..errors import InputError, ResourceError
 from ..io.csvio import parse_point_arg
 from ..io.maps import load_map
 from ..io.scenario import Scenario, check_point_on_map, load_scenario
+from ..io.system import available_memory
 from .report import parse_size
 
 __all__ = ["resolve_problem", "guard_memory", "available_memory", "refuse_overwrite_inputs"]
@@ -69,21 +69,6 @@ def resolve_problem(map_arg, scenario_arg, goal_arg, *, source_model=None, solve
     return problem, scenario, Path(map_path)
 
 
-def available_memory() -> int | None:
-    """Bytes the kernel says a new allocation can get (MemAvailable), if known."""
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
 def guard_memory(problem: Problem, max_memory: str | None) -> int:
     """Refuse a solve whose memory estimate exceeds the limit, before allocating it.
 
@@ -101,11 +86,12 @@ def guard_memory(problem: Problem, max_memory: str | None) -> int:
             f"solving this map needs about {_gib(need)} GiB ({what}) but the limit is "
             f"{_gib(limit)} GiB ({src})", path=grid.source)
 
-    floor = estimate_solve_bytes(grid.shape, 0)
+    method = problem.solver.method
+    floor = estimate_solve_bytes(grid.shape, 0, method)
     if limit is not None and floor > limit:
         raise refuse(floor, f"at the least, for its {grid.width} x {grid.height} cells alone")
     n_free = int(np.count_nonzero(grid.free))
-    upper = estimate_solve_bytes(grid.shape, n_free)
+    upper = estimate_solve_bytes(grid.shape, n_free, method)
     if limit is None or upper <= limit:
         return upper
     labels = grid.regions
@@ -116,7 +102,7 @@ def guard_memory(problem: Problem, max_memory: str | None) -> int:
         if lab and lab not in seen:
             seen.add(lab)
             n += int(np.count_nonzero(labels == lab))
-    need = estimate_solve_bytes(grid.shape, n)
+    need = estimate_solve_bytes(grid.shape, n, method)
     if need > limit:
         raise refuse(need, f"{n:,} free cells to solve in a {grid.width} x {grid.height} map")
     return need

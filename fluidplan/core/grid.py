@@ -271,5 +271,10 @@ def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 def nearest_cell(col: float, row: float) -> tuple[int, int]:
-    """The cell ``(row, col)`` whose square ``[c-0.5, c+0.5)`` holds the point."""
+    """The cell ``(row, col)`` whose square ``[c-0.5, c+0.5)`` holds the point.
+
+    A non-finite point has no cell: it maps to ``(-1, -1)``, which is off every map.
+    """
+    if not (math.isfinite(col) and math.isfinite(row)):
+        return -1, -1
     return int(math.floor(row + 0.5)), int(math.floor(col + 0.5))

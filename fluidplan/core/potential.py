@@ -36,14 +36,20 @@ __all__ = ["Potential", "solve_potential", "emission", "CONSTANT_RULE", "estimat
 
 CONSTANT_RULE = "phi = 0 at the strongest sink of each solved region"
 
-#: Bytes per free cell a solve needs at its peak (measured; see estimate_solve_bytes).
-BYTES_PER_FREE_CELL = 420
-BYTES_PER_CELL = 40
+#: Peak memory of a solve, fitted to measured peak RSS (512^2 to 4096^2 mazes, open
+#: maps and sparse combs): about 70 MiB + 45 B per cell + 250-306 B per free cell.
+#: The constants below over-estimate every measurement by 1.2x to 1.4x.
+BASE_BYTES = 100 * 2**20
+BYTES_PER_FREE_CELL = 350
+BYTES_PER_CELL = 50
+#: The sparse LU of ``--solver direct`` fills in: measured 0.7-2.2 KB per free cell.
+DIRECT_BYTES_PER_FREE_CELL = 2600
 
 
-def estimate_solve_bytes(shape: tuple[int, int], n_free: int) -> int:
+def estimate_solve_bytes(shape: tuple[int, int], n_free: int, method: str = "multigrid") -> int:
     """Peak memory of a solve: graph, multigrid hierarchy, vectors and outputs."""
-    return int(BYTES_PER_FREE_CELL * n_free + BYTES_PER_CELL * shape[0] * shape[1])
+    per_free = DIRECT_BYTES_PER_FREE_CELL if method == "direct" else BYTES_PER_FREE_CELL
+    return int(BASE_BYTES + per_free * n_free + BYTES_PER_CELL * shape[0] * shape[1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +133,7 @@ def emission(problem: Problem) -> tuple[np.ndarray, tuple[Endpoint, ...], dict]:
                 starts = [r for r in problem.robots if grid.region_of(r.cell) == lab]
                 starts = _unique_cells(starts)
                 if not starts:
-                    raise ModelError("source_model: point needs a source in the goal's free "
+                    raise ModelError("the point model needs a source in the goal's free "
                                      "region: give 'sources', or robots/starts that can "
                                      "reach the goal, or use source_model: distributed",
                                      key="source_model", value="point")

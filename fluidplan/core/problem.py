@@ -182,6 +182,25 @@ class Shape:
             best = min(best, _point_segment_distance(np.zeros(2), pts[i], pts[(i + 1) % len(pts)]))
         return best if inside else 0.0
 
+    @property
+    def min_width(self) -> float:
+        """The smallest width of the footprint over all directions (rotating calipers).
+
+        The minimum is reached with an edge of the convex hull flush, so the
+        smallest extent perpendicular to a hull edge is exact.
+        """
+        if self.kind == "circle":
+            return 2.0 * self.radius
+        hull = _convex_hull(self.outline())
+        best = math.inf
+        for i in range(len(hull)):
+            a, b = hull[i], hull[(i + 1) % len(hull)]
+            e = b - a
+            n = np.array([-e[1], e[0]]) / math.hypot(*e)
+            proj = hull @ n
+            best = min(best, float(proj.max() - proj.min()))
+        return best
+
     def scaled(self, factor: float) -> Shape:
         """The same shape with every length multiplied by ``factor`` (frame -> cells)."""
         pts = None if self.points is None else np.asarray(self.points) * factor
@@ -194,6 +213,23 @@ class Shape:
         if self.kind == "circle":
             return {"type": "circle", "radius": self.radius}
         return {"type": "polygon", "points": np.asarray(self.points).tolist()}
+
+
+def _convex_hull(pts: np.ndarray) -> np.ndarray:
+    """Andrew's monotone chain: the convex hull, counter-clockwise, no repeated point."""
+    p = sorted(map(tuple, np.asarray(pts, dtype=np.float64)))
+
+    def half(points):
+        out: list = []
+        for q in points:
+            while len(out) >= 2 and ((out[-1][0] - out[-2][0]) * (q[1] - out[-2][1])
+                                     - (out[-1][1] - out[-2][1]) * (q[0] - out[-2][0])) <= 0:
+                out.pop()
+            out.append(q)
+        return out
+
+    lower, upper = half(p), half(p[::-1])
+    return np.array(lower[:-1] + upper[:-1])
 
 
 def _point_in_polygon(x: float, y: float, pts: np.ndarray) -> bool:
@@ -298,12 +334,13 @@ class SpeedOptions:
     def __post_init__(self) -> None:
         for key in ("alpha", "min", "max"):
             v = getattr(self, key)
-            if not (math.isfinite(v) and v > 0):
-                raise InputError("must be a positive number", key=f"speed.{key}", value=v)
+            if not (math.isfinite(v) and 0 < v <= 1e15):
+                raise InputError("must be a positive number up to 1e15", key=f"speed.{key}",
+                                 value=v)
         if self.min > self.max:
             raise InputError("speed.min must not exceed speed.max", key="speed.min",
                              value=self.min)
-        if self.accel is not None and not (math.isfinite(self.accel) and self.accel > 0):
+        if self.accel is not None and not (math.isfinite(self.accel) and 0 < self.accel <= 1e15):
             raise InputError("must be a positive number", key="speed.accel", value=self.accel)
 
 

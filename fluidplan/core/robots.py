@@ -163,6 +163,13 @@ class ShapedPlanner:
     def __init__(self, free: np.ndarray, shape: Shape) -> None:
         self.free = np.asarray(free, dtype=bool)
         self.h, self.w = self.free.shape
+        # wider in every direction than the map is long: it fits nowhere
+        self.too_big = not shape.min_width <= max(self.h, self.w)
+        if self.too_big:
+            # larger than the whole map: it fits nowhere; skip the footprint tables
+            self._cfree = np.zeros_like(self.free)
+            self.fp = None
+            return
         self.fp = Footprint(shape)
         self.pad = int(math.ceil(self.fp.radius + self.fp.margin)) + 3
         self.blocked_p = np.pad(~self.free, self.pad, constant_values=True)
@@ -170,7 +177,7 @@ class ShapedPlanner:
         self._pw = self.blocked_p.shape[1]
         self._deltas: dict[tuple[int, int, int], np.ndarray] = {}
         self._memo: dict[tuple[int, int, int], bool] = {}
-        self._cfree: np.ndarray | None = None
+        self._cfree = None
 
     # -- pose checks ------------------------------------------------------------------
     def lattice_free(self, ix: int, iy: int, k: int) -> bool:

@@ -75,6 +75,7 @@ import numpy as np
 
 from ..core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from ..errors import MapError
+from .system import available_memory
 from .yamlio import load_yaml
 
 __all__ = ["OccupancyOptions", "LoadedMap", "load_map", "classify_shade", "MAX_CELLS",
@@ -241,6 +242,14 @@ def _open_image(path: Path):
         img.close()
         raise MapError(f"image is {w} x {h} = {w * h} cells, more than the {MAX_CELLS} "
                        "a map may have", path=path)
+    # decoding needs the pixels plus our per-cell arrays (~8 B/cell at worst): refuse
+    # from the header alone rather than decode into the kernel's OOM killer
+    need = 8 * w * h
+    avail = available_memory()
+    if avail is not None and need > avail:
+        img.close()
+        raise MapError(f"image is {w} x {h}: reading it needs about {need / 2**30:.1f} GiB "
+                       f"but only {avail / 2**30:.1f} GiB is available", path=path)
     return img
 
 
@@ -406,6 +415,9 @@ def _load_ros(path: Path, overrides: dict[str, Any]) -> LoadedMap:
     if not isinstance(image, str) or not image.strip() or "\0" in image:
         raise doc.error(MapError, "must be the image file name", ("image",), value=image)
     resolution = _number(doc, "resolution", data["resolution"], positive=True)
+    if not 1e-9 <= resolution <= 1e9:
+        raise doc.error(MapError, "must lie between 1e-9 and 1e9 metres per cell",
+                        ("resolution",), value=resolution)
     origin = data["origin"]
     if not (isinstance(origin, list) and len(origin) == 3):
         raise doc.error(MapError, "must be a list of three numbers [x, y, yaw]", ("origin",),

@@ -4,8 +4,9 @@
 with ``x, y, theta`` in the scenario's frame and ``col, row`` in grid cells.
 ``summary.csv``: one row per start,
 ``path_id,status,steps,length,min_clearance,start_x,start_y,goal_x,goal_y,seconds``
-with lengths in frame units.  Only reached paths have poses; the summary
-says why the others have none.
+with lengths in frame units and ``seconds`` the travel time along the path
+(Eq. 25's speeds integrated; the planner's own run time is in ``--json``).
+Only reached paths have poses; the summary says why the others have none.
 """
 
 from __future__ import annotations
@@ -105,7 +106,9 @@ def summary_rows(paths, frame: Frame, default_goal=None) -> list[dict]:
             "start_x": round(sx, xy), "start_y": round(sy, xy),
             "goal_x": None if gx is None else round(gx, xy),
             "goal_y": None if gy is None else round(gy, xy),
-            "seconds": p.seconds,
+            # the robot's travel time along the path (the last pose's ``time``): a
+            # property of the path, so the file is the same on every run
+            "seconds": float(p.time[-1]) if reached and p.time.size else 0.0,
         })
     return rows
 

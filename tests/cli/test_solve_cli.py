@@ -48,7 +48,7 @@ def test_point_model_needs_sources(cli, room_map, tmp_path):
     r = cli("solve", path, "--goal", "35,20", "-o", tmp_path / "p.npz",
             "--source-model", "point")
     assert r.code == 2
-    assert "point needs a source" in r.err
+    assert "point model needs a source" in r.err
     assert not (tmp_path / "p.npz").exists()
 
 

@@ -80,7 +80,7 @@ def test_unbalanced_rates_are_refused():
 
 def test_point_model_without_sources_is_refused():
     free = np.ones((5, 5), bool)
-    with pytest.raises(ModelError, match="point needs a source"):
+    with pytest.raises(ModelError, match="point model needs a source"):
         solve_potential(problem(free, (0, 0), source_model="point"))
 
 

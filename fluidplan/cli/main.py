@@ -25,7 +25,28 @@ def _on_sigterm(signum, frame):  # pragma: no cover - exercised via subprocess t
     raise Terminated()
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+class LazyGroup(click.Group):
+    """Imports a command's module only when that command runs (or help lists it).
+
+    ``fluidplan plan`` need not load the renderer's or the benchmarks' imports,
+    so start-up stays short for pipelines that call fluidplan many times.
+    """
+
+    COMMANDS = ("solve", "plan", "run", "render", "check", "bench")
+
+    def list_commands(self, ctx):
+        return list(self.COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in self.COMMANDS:
+            return None
+        import importlib
+
+        return importlib.import_module(f"{__package__}.{name}").command
+
+
+@click.group(cls=LazyGroup,
+             context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="fluidplan")
 @click.option("--debug", is_flag=True, help="Show the traceback of any error.")
 def cli(debug: bool) -> None:
@@ -45,16 +66,6 @@ def cli(debug: bool) -> None:
     Exit codes: 0 done, every path reached its goal; 2 bad usage or input;
     3 some start did not reach its goal; 4 the solver did not converge; 1 a bug.
     """
-
-
-def _register() -> None:
-    from . import bench, check, plan, render, run, solve
-
-    for mod in (solve, plan, run, render, check, bench):
-        cli.add_command(mod.command)
-
-
-_register()
 
 
 def _debug_requested(argv) -> bool:

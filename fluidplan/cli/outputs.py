@@ -10,7 +10,6 @@ import click
 
 from ..core.descent import REACHED
 from ..core.problem import PlannerOptions, SpeedOptions
-from ..io.render import render_overlay, save_png
 from ..io.tables import write_paths_csv, write_summary_csv
 from .exitcodes import ExitCode
 from .report import emit_json
@@ -39,6 +38,8 @@ def write_plan_outputs(pot, starts, frame, outdir: Path, *, method=None, planner
     outputs = dict(extra_outputs or {})
     outputs.update({"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")})
     if overlay is not None:
+        from ..io.render import render_overlay, save_png
+
         save_png(render_overlay(pot, paths), overlay)
         outputs["overlay"] = str(overlay)
     reached = sum(1 for p in paths if p.status == REACHED)

@@ -43,7 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from .geometry import obstacles, segments_valid
+from .geometry import min_clearances, obstacles, segments_valid
 from .problem import Robot, SpeedOptions
 from .speed import reference_gradient, speed_profile, speed_profiles
 
@@ -676,18 +676,6 @@ def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
 
 # -- the batch planner ------------------------------------------------------------------------
 
-def clearance_field(solved: np.ndarray) -> np.ndarray:
-    """Distance (cells) from each cell centre to the edge of the nearest blocked cell.
-
-    The map's outside counts as blocked.
-    """
-    from scipy.ndimage import distance_transform_edt
-
-    blocked = np.pad(~solved, 1, constant_values=True)
-    d = distance_transform_edt(~blocked)[1:-1, 1:-1]
-    return np.maximum(d - 0.5, 0.0)
-
-
 def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
          tighten_paths: bool = True, speed: SpeedOptions | None = None,
          max_steps: int | None = None, resample_spacing: float = 1.0) -> list[Path]:
@@ -729,7 +717,6 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
     steps_cap = max_steps or 4 * int(field.solved.sum()) + 16
     frame = getattr(potential, "frame", None)
     cell_size = frame.cell_size if frame is not None else 1.0
-    clear = None
     if method not in ("sfm", "fdc", "streamline", "shortest"):
         raise ValueError(f"unknown method {method!r}")
     for b0 in range(0, len(todo), BATCH):
@@ -758,8 +745,6 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
             tx, ty = tighten(field, [xs[j] for j in sel], [ys[j] for j in sel])
             for j, a, b in zip(sel, tx, ty, strict=True):
                 xs[j], ys[j] = a, b
-        if clear is None:
-            clear = clearance_field(field.solved)
         per_start = (time.perf_counter() - tb) / max(len(batch), 1)
         done = []
         for j, i in enumerate(batch):
@@ -770,7 +755,7 @@ def plan(potential, starts, method: str = "shortest", *, rho: float = 3.0,
                 xs[j], ys[j] = resample(xs[j], ys[j], resample_spacing)
             done.append(j)
         finished = _finish_many(field, [robots[batch[j]] for j in done], [xs[j] for j in done],
-                                [ys[j] for j in done], speed, clear, method,
+                                [ys[j] for j in done], speed, method,
                                 [fb[j] for j in done], per_start, cell_size)
         for j, p in zip(done, finished, strict=True):
             results[batch[j]] = p
@@ -895,7 +880,7 @@ def _unreached(rb: Robot, status: str, method: str, xs=None, ys=None) -> Path:
                 shape=rb.shape)
 
 
-def _finish_many(field: DescentField, rbs: list[Robot], xs, ys, speed: SpeedOptions, clear,
+def _finish_many(field: DescentField, rbs: list[Robot], xs, ys, speed: SpeedOptions,
                  method: str, fallbacks, seconds: float, cell_size: float = 1.0) -> list[Path]:
     """Potential, speed (Eq. 25), headings and clearance of many reached paths at once."""
     if not rbs:
@@ -918,7 +903,7 @@ def _finish_many(field: DescentField, rbs: list[Robot], xs, ys, speed: SpeedOpti
     seg = np.degrees(np.arctan2(-np.diff(y), np.diff(x))) if x.size > 1 else np.zeros(0)
     th = np.zeros(x.size)
     th[1:] = seg
-    clearance = np.minimum.reduceat(clear[rr, cc], bounds[:-1])
+    clearance = min_clearances(field.solved, rr, cc, bounds, field.obs.room)
     out = []
     for j, rb in enumerate(rbs):
         a, b = bounds[j], bounds[j + 1]

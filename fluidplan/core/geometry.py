@@ -24,6 +24,8 @@ import numpy as np
 __all__ = ["Obstacles", "obstacles", "segments_valid", "points_free", "chebyshev_room", "EPS"]
 
 EPS = 1e-9
+#: chebyshev_room stops counting here (its lower bound is all a fast accept needs).
+ROOM_CAP = 48
 #: Work arrays of segments_valid are kept below this many samples per chunk.
 _CHUNK_SAMPLES = 1_000_000
 
@@ -73,17 +75,35 @@ def points_free(obs: Obstacles, x, y) -> np.ndarray:
     return ~points_blocked(obs, np.asarray(x, float), np.asarray(y, float))
 
 
-def chebyshev_room(free: np.ndarray) -> np.ndarray:
+def chebyshev_room(free: np.ndarray, cap: int = ROOM_CAP) -> np.ndarray:
     """Chebyshev distance (cells) from every cell to the nearest blocked cell or the outside.
 
     A free cell with value ``k`` is the centre of a ``(2k - 1)``-cell square of
     free cells, so a point at L∞ offset ``o`` from its cell centre has a free
     L∞ ball of radius ``k - ½ - o`` around it: the basis of a fast accept.
+    Values are capped at ``cap`` (a lower bound is all the fast accept needs),
+    which keeps this to ``cap`` rounds of a separable 3 x 3 erosion.
     """
-    from scipy.ndimage import distance_transform_cdt
-
-    blocked = np.pad(~np.asarray(free, dtype=bool), 1, constant_values=True)
-    return distance_transform_cdt(~blocked, metric="chessboard")[1:-1, 1:-1].astype(np.float64)
+    free = np.asarray(free, dtype=bool)
+    room = np.zeros(free.shape, dtype=np.float64)
+    cur = free.copy()
+    for k in range(1, cap + 1):
+        if not cur.any():
+            break
+        room[cur] = k
+        # erode by one cell in the chessboard metric (the outside counts as blocked)
+        nxt = cur.copy()
+        nxt[1:, :] &= cur[:-1, :]
+        nxt[:-1, :] &= cur[1:, :]
+        nxt[0, :] = False
+        nxt[-1, :] = False
+        tmp = nxt.copy()
+        tmp[:, 1:] &= nxt[:, :-1]
+        tmp[:, :-1] &= nxt[:, 1:]
+        tmp[:, 0] = False
+        tmp[:, -1] = False
+        cur = tmp
+    return room
 
 
 def _free_radius(room: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -177,3 +197,72 @@ def _valid_chunk(obs, x0, y0, x1, y1, lmax):
             hit = f[other, line_idx] if along_x else f[line_idx, other]
             blocked |= (hit & use).any(axis=1)
     return ~blocked
+
+
+def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                     room: np.ndarray | None = None, cap: int = ROOM_CAP) -> np.ndarray:
+    """Exact distance from each cell centre to the nearest blocked square (or the outside).
+
+    A blocked cell's square is ``[c ± ½] x [r ± ½]``; the outside of the map
+    counts as blocked.  The Chebyshev room ``k`` of a cell bounds the answer
+    to ``[k - ½, (k - ½)√2]``, so only a window of that radius is searched,
+    cells of equal window size at once; rooms at the ``cap`` of
+    :func:`chebyshev_room` are measured against every blocked cell.
+    """
+    free = np.asarray(free, dtype=bool)
+    if room is None:
+        room = chebyshev_room(free, cap)
+    rows = np.asarray(rows, dtype=np.int64)
+    cols = np.asarray(cols, dtype=np.int64)
+    out = np.full(rows.size, np.inf)
+    k = room[rows, cols]
+    near = k < cap
+    radius = np.where(near, np.ceil((k - 0.5) * np.sqrt(2.0) + 0.5), 1).astype(np.int64)
+    pad = int(radius.max(initial=1)) + 1
+    blocked = np.pad(~free, pad, constant_values=True)
+    for r in np.unique(radius[near]):
+        sel = np.flatnonzero((radius == r) & near)
+        d = np.arange(-r, r + 1)
+        dy, dx = np.meshgrid(d, d, indexing="ij")
+        gap = np.hypot(np.maximum(np.abs(dx) - 0.5, 0.0), np.maximum(np.abs(dy) - 0.5, 0.0))
+        dy, dx, gap = dy.ravel(), dx.ravel(), gap.ravel()
+        best = np.full(sel.size, np.inf)
+        for lo in range(0, sel.size, max(1, 200_000 // dy.size)):
+            s = sel[lo:lo + max(1, 200_000 // dy.size)]
+            hit = blocked[rows[s, None] + pad + dy[None, :], cols[s, None] + pad + dx[None, :]]
+            best[lo:lo + s.size] = np.where(hit, gap[None, :], np.inf).min(axis=1)
+        out[sel] = best
+    far = np.flatnonzero(~np.isfinite(out))
+    if far.size:
+        # rooms beyond the cap: measure against every blocked cell (and the border)
+        br, bc = np.nonzero(blocked)
+        br, bc = br - pad, bc - pad
+        for i in far:
+            gx = np.maximum(np.abs(bc - cols[i]) - 0.5, 0.0)
+            gy = np.maximum(np.abs(br - rows[i]) - 0.5, 0.0)
+            out[i] = float(np.hypot(gx, gy).min())
+    return out
+
+
+def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds: np.ndarray,
+                   room: np.ndarray | None = None, cap: int = ROOM_CAP) -> np.ndarray:
+    """Smallest :func:`square_distances` over each group ``[bounds[j], bounds[j+1])`` of cells.
+
+    Only the cells that can hold a group's minimum are measured: those whose
+    room lower bound does not exceed the group's smallest upper bound.
+    """
+    if room is None:
+        room = chebyshev_room(free, cap)
+    k = room[rows, cols]
+    lower = k - 0.5
+    upper = np.where(k < cap, (k - 0.5) * np.sqrt(2.0), np.inf)
+    lengths = np.diff(bounds)
+    best_upper = np.repeat(np.minimum.reduceat(upper, bounds[:-1]), lengths)
+    cand = np.flatnonzero(lower <= best_upper + 1e-9)
+    flat = rows[cand] * free.shape[1] + cols[cand]
+    uniq, inv = np.unique(flat, return_inverse=True)
+    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1], room, cap)[inv]
+    group = np.repeat(np.arange(lengths.size), lengths)[cand]
+    out = np.full(lengths.size, np.inf)
+    np.minimum.at(out, group, d)
+    return out

@@ -30,7 +30,6 @@ from ..errors import ModelError
 from .grid import Frame, OccupancyGrid
 from .laplacian import grid_graph
 from .problem import Endpoint, Problem, Robot, SolverOptions, check_balance
-from .solvers import SolveInfo, solve_system
 
 __all__ = ["Potential", "solve_potential", "emission", "CONSTANT_RULE", "estimate_solve_bytes"]
 
@@ -166,7 +165,11 @@ def solve_potential(problem: Problem, *, solver: SolverOptions | None = None,
     f, sources, by_region = emission(problem)
     labels = grid.regions
     phi = np.full(grid.shape, np.nan)
-    infos: list[SolveInfo] = []
+    # the solvers (and scipy.sparse.linalg) load only when a solve happens: planning
+    # from a saved potential does not need them
+    from .solvers import solve_system
+
+    infos: list = []
     for lab, sinks in sorted(by_region.items()):
         mask = labels == lab
         g = grid_graph(mask)

@@ -56,11 +56,14 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     top = float(np.nanmax(np.abs(phi))) if np.isfinite(phi).any() else 1.0
     phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
     xy = _xy_decimals(frame)
+    col_b, row_b = fixed_column(col, 3), fixed_column(row, 3)
+    if frame.kind == "grid" and xy == 3:
+        x_b, y_b = col_b, row_b           # the grid frame *is* col, row: format once
+    else:
+        x_b, y_b = fixed_column(x, xy), fixed_column(y, xy)
     cols = [
         text_column([_csv_field(p.name) for p in done], counts),
-        fixed_column(step, 0),
-        fixed_column(x, xy), fixed_column(y, xy), fixed_column(theta, 3),
-        fixed_column(col, 3), fixed_column(row, 3),
+        fixed_column(step, 0), x_b, y_b, fixed_column(theta, 3), col_b, row_b,
         fixed_column(phi, phi_dec), fixed_column(speed, 6), fixed_column(tm, 4),
     ]
     return header + join_columns(cols)

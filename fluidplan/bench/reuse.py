@@ -1,0 +1,266 @@
+"""``fluidplan bench reuse``: one solve serving K starts, against K searches.
+
+On one generated map (default: a 1024² forest, goal at the free cell nearest
+the centre), for K random free starts:
+
+``fluidplan``            one solve plus K traces with the default method
+                         (``api.solve`` then ``Potential.plan``, in this process);
+                         every K starts from a freshly solved potential object, so
+                         each total includes the planner's one-off set-up.
+``K x A*``               K separate A* queries (pure Python, binary heap, octile
+                         heuristic, no corner cutting).  A* runs until its time
+                         budget is spent; beyond that its total is the measured
+                         mean per query times K, and marked as extrapolated.
+``dijkstra + K paths``   one scipy Dijkstra from the goal (graph build + run) and K
+                         path extractions along its predecessors (vectorised).
+
+Then the whole command a user runs: ``fluidplan plan --reuse x.npz --starts
+starts.csv -o OUTDIR`` as a subprocess, CSV writing included, for growing K,
+against one Dijkstra from the goal (graph build + run): the issue-4 target is
+at most 5x at K = 1000.
+"""
+
+from __future__ import annotations
+
+import shutil
+import time
+
+import numpy as np
+
+from ..api import Potential, solve
+from ..core.generate import FAMILIES, random_free_cells
+from ..core.grid import Frame, OccupancyGrid
+from ..core.problem import Endpoint, PlannerOptions, Problem
+from . import peers
+from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_png, workdir
+from .report import Column, Section, Table, Target
+
+__all__ = ["run", "KS", "PROCESS_KS"]
+
+KS = (1, 10, 100, 1000, 10000, 100000)
+PROCESS_KS = (1000, 10000)
+QUICK_KS = (1, 10)
+QUICK_PROCESS_KS = (10,)
+ASTAR_BUDGET = 20.0
+SEED = 1
+
+
+def _starts(free, k, seed=SEED + 1):
+    rows, cols = random_free_cells(free, k, seed=seed)
+    return rows, cols
+
+
+def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_KS,
+        astar_budget: float = ASTAR_BUDGET, quick: bool = False,
+        log: Log | None = None) -> Section:
+    log = log or Log(quiet=True)
+    t_start = time.perf_counter()
+    if quick:
+        size, ks, process_ks, astar_budget = 64, QUICK_KS, QUICK_PROCESS_KS, 1.0
+    if family not in FAMILIES:
+        raise ValueError(f"unknown family {family!r}")
+    free = FAMILIES[family](size, size, SEED)
+    goal = centre_cell(free)
+    kmax = max([*ks, *process_ks])
+    n_free = int(free.sum())
+    kmax = min(kmax, n_free)
+    s_rows, s_cols = _starts(free, kmax)
+    default = PlannerOptions().method
+    log(f"reuse: {family} {size}² ({n_free:,} free cells), goal (x={goal[1]}, y={goal[0]}), "
+        f"K up to {kmax:,}, method {default}")
+
+    # fluidplan in process: one solve, then K traces
+    grid = OccupancyGrid.from_free(free)
+    problem = Problem(grid=grid, frame=Frame.for_grid(grid),
+                      sinks=(Endpoint(float(goal[1]), float(goal[0]), -1.0),))
+    pot, t_solve, solve_mb = measure(lambda: solve(problem))
+    log(f"reuse: solve {t_solve:.2f} s")
+    rows = []
+    for k in ks:
+        k = min(k, kmax)
+        starts = list(zip(s_cols[:k].tolist(), s_rows[:k].tolist(), strict=True))
+        fresh = Potential.of(_copy(pot))
+        paths, t_plan, plan_mb = measure(lambda fresh=fresh, starts=starts:
+                                         fresh.plan(starts, method=default))
+        reached = sum(1 for p in paths if p.reached)
+        del paths, fresh
+        rows.append({"K": k, "fluidplan_solve": t_solve, "fluidplan_plan": t_plan,
+                     "fluidplan": t_solve + t_plan, "fluidplan_reached": reached,
+                     "fluidplan_plan_mb": plan_mb})
+        log(f"reuse: fluidplan K={k:,}: plan {t_plan:.2f} s ({reached:,} reached)")
+
+    # one Dijkstra from the goal, then K extractions
+    w = free.shape[1]
+    (dist, pred, t_build, t_run), t_dij, _ = measure(lambda: peers.dijkstra_from(free, goal),
+                                                     memory=False)
+    for row in rows:
+        k = row["K"]
+        flat = s_rows[:k] * w + s_cols[:k]
+        seqs, t_ext, _ = measure(lambda flat=flat: peers.extract_paths(pred, flat),
+                                 memory=False)
+        ok = int(np.isfinite(dist[flat]).sum())
+        del seqs
+        row.update({"dijkstra": t_build + t_run + t_ext, "dijkstra_once": t_build + t_run,
+                    "dijkstra_extract": t_ext, "dijkstra_reached": ok})
+    log(f"reuse: dijkstra {t_build:.2f} + {t_run:.2f} s")
+
+    # K separate A* queries, within a time budget
+    fp, pw = peers.pad_free(free)
+    a_times = []
+    a_ok = 0
+    spent = 0.0
+    for i in range(kmax):
+        s = (int(s_rows[i]) + 1) * pw + int(s_cols[i]) + 1
+        g = (goal[0] + 1) * pw + goal[1] + 1
+        t0 = time.perf_counter()
+        path, cost, _ = peers.astar(fp, pw, s, g)
+        dt = time.perf_counter() - t0
+        a_times.append(dt)
+        a_ok += path is not None
+        spent += dt
+        if spent >= astar_budget:
+            break
+    done = len(a_times)
+    mean = spent / max(done, 1)
+    log(f"reuse: A* {done:,} queries in {spent:.1f} s ({mean * 1e3:.1f} ms each)")
+    for row in rows:
+        k = row["K"]
+        if k <= done:
+            row["astar"] = float(np.sum(a_times[:k]))
+            row["astar_extrapolated"] = False
+        else:
+            row["astar"] = mean * k
+            row["astar_extrapolated"] = True
+        row["astar_measured"] = min(k, done)
+        row["fluidplan_per_start_ms"] = row["fluidplan_plan"] / k * 1e3
+        row["r_astar"] = row["fluidplan"] / row["astar"]
+        row["r_dijkstra"] = row["fluidplan"] / row["dijkstra"]
+
+    # the whole command, CSV writing included
+    prows = []
+    with workdir() as tmp:
+        png = tmp / "map.png"
+        save_png(png, free)
+        npz = tmp / "x.npz"
+        sp = run_process(fluidplan_exe() + ["solve", str(png), "--goal",
+                                            f"{goal[1]},{goal[0]}", "-o", str(npz), "-q"])
+        if sp.code != 0:
+            raise RuntimeError(f"fluidplan solve failed: {sp.stderr.strip()}")
+        log(f"reuse: fluidplan solve process {sp.seconds:.2f} s")
+        for k in process_ks:
+            k = min(k, kmax)
+            csv = tmp / f"starts{k}.csv"
+            body = np.column_stack([s_cols[:k], s_rows[:k]])
+            np.savetxt(csv, body, fmt="%d", delimiter=",", header="x,y", comments="")
+            out = tmp / f"out{k}"
+            pr = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
+                                                str(csv), "-o", str(out), "-q"])
+            size_mb = ((out / "paths.csv").stat().st_size / 2**20
+                       if (out / "paths.csv").exists() else None)
+            prows.append({"K": k, "seconds": pr.seconds, "exit": pr.code,
+                          "per_start_ms": pr.seconds / k * 1e3, "peak_mb": pr.max_rss_mb,
+                          "paths_csv_mb": size_mb, "dijkstra": t_build + t_run,
+                          "ratio": pr.seconds / (t_build + t_run),
+                          "error": pr.stderr.strip().splitlines()[-1:] if pr.code else None})
+            log(f"reuse: plan --reuse K={k:,}: {pr.seconds:.2f} s (exit {pr.code})")
+            shutil.rmtree(out, ignore_errors=True)
+            csv.unlink()
+    for a, b in zip(prows, prows[1:], strict=False):
+        b["marginal_ms"] = (b["seconds"] - a["seconds"]) / (b["K"] - a["K"]) * 1e3
+    sec = _section(rows, prows, family, size, n_free, default, sp.seconds, t_build, t_run,
+                   done, mean, quick)
+    sec.extra.update({"solve_seconds": t_solve, "solve_peak_mb": solve_mb,
+                      "solve_process_seconds": sp.seconds, "astar_queries": done,
+                      "astar_mean_seconds": mean, "astar_reached": a_ok,
+                      "dijkstra_build_seconds": t_build, "dijkstra_run_seconds": t_run,
+                      "process": prows, "map": {"family": family, "size": size,
+                                                "free_cells": n_free,
+                                                "goal": [goal[1], goal[0]]}})
+    sec.seconds = time.perf_counter() - t_start
+    return sec
+
+
+def _copy(pot):
+    from dataclasses import replace
+
+    return replace(pot)
+
+
+def _csv_note(prows) -> list[str]:
+    sized = [p for p in prows if p.get("paths_csv_mb")]
+    if not sized or max(p["K"] for p in prows) >= 100_000:
+        return []
+    per_start = sized[-1]["paths_csv_mb"] / sized[-1]["K"]
+    return [f"The per-start cost to 100,000 starts is in the table above (in process, no "
+            f"files); this command at 100,000 starts would write about "
+            f"{per_start * 1e5 / 1024:.1f} GB of paths.csv ({per_start * 1e3:.0f} MB per "
+            "1,000 starts), too long for `make bench`: run `fluidplan bench reuse "
+            "--process-starts 1000,10000,100000` for it."]
+
+
+def _section(rows, prows, family, size, n_free, default, solve_proc, t_build, t_run,
+             astar_done, astar_mean, quick) -> Section:
+    disp = []
+    for r in rows:
+        d = dict(r)
+        d["K"] = r["K"]
+        d["astar_text"] = (f"{r['astar']:.1f}*" if r["astar_extrapolated"] and
+                           r["astar"] >= 10 else
+                           (f"{r['astar']:.2f}*" if r["astar_extrapolated"] else r["astar"]))
+        d["reached"] = f"{r['fluidplan_reached']:,}/{r['K']:,}"
+        disp.append(d)
+    cols = [Column("K", "K starts"), Column("fluidplan_solve", "fluidplan solve s", "s"),
+            Column("fluidplan_plan", "+ plan K s", "s"), Column("fluidplan", "= total s", "s"),
+            Column("fluidplan_per_start_ms", "plan ms/start"),
+            Column("reached", "reached", "str"),
+            Column("astar_text", "K x A* s", "s"), Column("dijkstra", "dijkstra + K paths s", "s"),
+            Column("r_astar", "fluidplan ÷ A*", "x"),
+            Column("r_dijkstra", "fluidplan ÷ dijkstra", "x")]
+    t1 = Table(f"One solve + K traces vs K A* queries vs one Dijkstra + K extractions "
+               f"({family} {size}², {n_free:,} free cells)", cols, disp, [
+                   f"fluidplan: `api.solve` then `Potential.plan(starts, method='{default}')` "
+                   "in this process, no files; a fresh potential object per K so each total "
+                   "includes the planner's one-off set-up (successor field, clearance map).",
+                   f"A*: pure-Python A* (heapq, octile heuristic, no corner cutting); "
+                   f"{astar_done:,} queries measured in the time budget "
+                   f"({astar_mean * 1e3:.0f} ms each); * = extrapolated as mean x K.",
+                   f"dijkstra: scipy csgraph Dijkstra from the goal ({t_build:.2f} s graph "
+                   f"build + {t_run:.2f} s run), then every start's path read off the "
+                   "predecessors (vectorised)."])
+    pcols = [Column("K", "K starts"), Column("seconds", "plan --reuse s", "s"),
+             Column("per_start_ms", "ms / start"), Column("marginal_ms", "marginal ms / start"),
+             Column("paths_csv_mb", "paths.csv MB", "mb"), Column("peak_mb", "peak RSS MB", "mb"),
+             Column("dijkstra", "one dijkstra s", "s"), Column("ratio", "÷ dijkstra", "x")]
+    t2 = Table("The whole command: `fluidplan plan --reuse x.npz --starts starts.csv -o OUT`",
+               pcols, prows, [
+                   "Wall time of the subprocess: start-up, loading the potential, reading "
+                   "the CSV, tracing, writing paths.csv and summary.csv.",
+                   f"The potential was written by `fluidplan solve` once ({solve_proc:.2f} s, "
+                   "whole process), not counted here: that is the reuse.",
+                   "÷ dijkstra = plan --reuse wall time / one scipy Dijkstra from the goal "
+                   "on the 8-connected graph (graph build + run), measured in the same run.",
+                   *_csv_note(prows)])
+    targets = []
+    at1000 = [p for p in prows if p["K"] == 1000]
+    if at1000:
+        p = at1000[0]
+        targets.append(Target("plan --reuse of 1000 starts within 5x one Dijkstra (1024²)",
+                              "≤ 5x", f"{p['ratio']:.2f}x ({p['seconds']:.2f} s vs "
+                              f"{p['dijkstra']:.2f} s)",
+                              None if quick or size != 1024 else (p["ratio"] <= 5.0
+                                                                  and p["exit"] == 0),
+                              "fluidplan bench reuse"))
+    big = [r for r in rows if r["K"] >= 1000]
+    if big:
+        r = big[-1]
+        targets.append(Target(
+            f"reuse: one solve + {r['K']:,} traces vs {r['K']:,} A* queries",
+            "fluidplan cheaper than K searches",
+            f"{r['r_astar']:.3f}x of A*, {r['r_dijkstra']:.2f}x of dijkstra + K paths",
+            None if quick else r["r_astar"] < 1.0, "fluidplan bench reuse"))
+    intro = [
+        "The seed's §4 promise: one solved potential serves any number of starts. Here one "
+        "map, one goal, K random free starts (seeded), K from 1 up. Read the per-start "
+        "columns for the marginal cost of a start once the potential exists.",
+    ]
+    return Section("reuse", "Reuse: one solve, K starts", intro, [t1, t2], rows, targets)

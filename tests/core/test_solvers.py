@@ -244,3 +244,25 @@ def test_property_solvers_agree_on_random_maps(case):
     lap = stencil_laplacian(ref, free)
     lap[goal] += 1.0
     np.testing.assert_allclose(lap[free], 1.0 / free.sum(), atol=1e-9)
+
+
+@pytest.mark.parametrize("size", [64, 128, 256])
+def test_mam_rate_is_independent_of_the_grid(size):
+    """The seed's four-grid MAM: pyamg-style rate check, not exact floats."""
+    from fluidplan.core.solvers.mam import build_mam
+
+    free = generate.fig1(size)
+    g = grid_graph(free)
+    f = np.zeros(g.n)
+    f[0] += 1.0
+    f[g.n - 1] -= 1.0
+    h = build_mam(g.rows, g.cols, g.edges)
+    assert len(h.levels) == 4
+    x = np.zeros(g.n)
+    res = []
+    for _ in range(12):
+        x = h.cycle(f, x)
+        x -= x.mean()
+        res.append(relative_residual(g.edges, f, x))
+    rate = (res[-1] / res[0]) ** (1.0 / (len(res) - 1))
+    assert rate < 0.3, rate

@@ -122,51 +122,72 @@ def _direct(edges, f):
 def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     h = _mg.build_hierarchy(rows, cols, edges)
     rhs = h.to_fine(f)
+    nf = math.sqrt(_mg._dot(rhs, rhs)) or 1.0
+    eps = float(np.finfo(np.float64).eps)
+    dmax = h.max_degree()
+    # |L x| <= 2 dmax |x|: the rounding floor is at most eps 2 dmax |x| / |f| (+ eps); FCG
+    # may stop at 0.4 of that bound, where the true residual is rounding noise (measured on
+    # serpentines and mazes: the recurrence runs on, the true residual has stalled)
+    floor = 0.4 * eps * 2.0 * dmax if dmax else None
     x = None
     total = 0
-    # the FCG recurrence can drift from the true residual; restart until the truth agrees
-    inner_tol = tol * 0.5
+    # the FCG recurrence matches the true residual to two digits down to the rounding floor
+    # (measured); restart from the true residual until the truth agrees
+    inner_tol = tol * 0.8
     for _ in range(4):
         x, it, hist = _mg.fcg(h.matvec, rhs, h.apply, tol=inner_tol, maxiter=maxiter - total,
-                              x0=x, callback=callback)
+                              x0=x, callback=callback, precond_ax=h.apply_ax, floor=floor)
         total += it
+        # the true residual with the hierarchy's own (fused) operator, which rounds
+        # differently from relative_residual by at most a few times the rounding floor
+        # (bounded here by eps (2 dmax |x| + |f|) / |f|): a clear pass needs no more,
+        # anything closer is decided exactly as solve_system will decide it
+        r = rhs - h.matvec(x)
+        res = math.sqrt(_mg._dot(r, r)) / nf
+        del r
+        if dmax is not None:
+            bound = eps * (2.0 * dmax * math.sqrt(_mg._dot(x, x)) + nf) / nf
+            if res + 4.0 * bound < 0.9 * tol:
+                break
         xu = h.from_fine(x)
         res = relative_residual(edges, f, xu)
         if res < tol or total >= maxiter:
             break
-        floor = residual_floor(edges, f, xu)
-        if res <= floor:
+        floor_exact = residual_floor(edges, f, xu)
+        if res <= floor_exact:
             break
-        inner_tol = max(inner_tol * 0.1, 1e-16)
+        inner_tol = max(min(inner_tol, res) * 0.1, 1e-16)
+        floor = None if floor is None else floor * 0.25
     return h.from_fine(x), total, h.info
 
 
 def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callback):
-    """The seed's MAM: h -> 2h -> 4h -> 8h -> 4h -> 2h -> h with ``sweeps`` each."""
-    h = _mg.build_hierarchy(rows, cols, edges, max_levels=levels, eliminate=False,
-                            cycle="V", sweeps=sweeps, coarse_sweeps=sweeps)
-    rhs = h.to_fine(f)
-    x = np.zeros_like(rhs)
+    """The seed's MAM: h -> 2h -> 4h -> 8h -> 4h -> 2h -> h with ``sweeps`` each (see .mam)."""
+    from .mam import build_mam
+
+    h = build_mam(rows, cols, edges, levels=levels, sweeps=sweeps)
+    a = h.levels[0].a
+    nf = max(float(np.linalg.norm(f)), 1e-300)
+    x = np.zeros_like(f)
     upd = math.inf
     it = 0
-    res = math.inf
     for it in range(1, maxiter + 1):
-        r = rhs - h.matvec(x)
-        r -= r.mean()
-        dx = h.apply(r)
-        x += dx
+        old = x.copy()
+        x = h.cycle(f, x)
+        x -= x.mean()        # the constant is free; keep the iteration from drifting
         if stop == "update":
-            upd = float(np.linalg.norm(dx))          # Eq. (26)
+            upd = float(np.linalg.norm(x - old))      # Eq. (26)
             if upd < mu:                              # Eq. (27)
                 break
         else:
-            res = float(np.linalg.norm(r - h.matvec(dx))) / max(float(np.linalg.norm(rhs)),
-                                                                1e-300)
+            res = float(np.linalg.norm(f - a @ x)) / nf
             if callback is not None:
                 callback(it, res)
             if res < tol:
                 break
-    return h.from_fine(x), it, upd, h.info
+    info = {"levels": len(h.levels), "sizes": [lv.a.shape[0] for lv in h.levels],
+            "kinds": ["smoothed-aggregation"] * (len(h.levels) - 1) + ["direct"]}
+    return x, it, upd, info
 
 
 def _sink_node(f: np.ndarray) -> int:

@@ -246,27 +246,26 @@ def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
     from scipy.sparse.csgraph import connected_components
 
     free = np.asarray(free, dtype=bool)
-    h, w = free.shape
-    rows, cols = np.nonzero(free)
-    n = rows.size
+    flat = np.flatnonzero(free)
+    n = flat.size
     labels = np.zeros(free.shape, dtype=np.int32)
     if n == 0:
         return labels, 0
-    index = np.full(free.shape, -1, dtype=np.int64)
-    index[rows, cols] = np.arange(n)
+    index = np.full(free.shape, -1, dtype=np.int32)
+    index.ravel()[flat] = np.arange(n, dtype=np.int32)
     hz = free[:, :-1] & free[:, 1:]
     vt = free[:-1, :] & free[1:, :]
     a = np.concatenate([index[:, :-1][hz], index[:-1, :][vt]])
     b = np.concatenate([index[:, 1:][hz], index[1:, :][vt]])
     g = sp.csr_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n))
     count, comp = connected_components(g, directed=False)
-    # renumber by first appearance in row-major order
-    first = np.full(count, n, dtype=np.int64)
-    np.minimum.at(first, comp, np.arange(n))
-    order = np.argsort(first, kind="stable")
+    # renumber by first appearance in row-major order: the last write of a reversed
+    # assignment wins, so each component keeps its smallest index
+    first = np.empty(count, dtype=np.int64)
+    first[comp[::-1]] = np.arange(n - 1, -1, -1)
     rank = np.empty(count, dtype=np.int32)
-    rank[order] = np.arange(1, count + 1, dtype=np.int32)
-    labels[rows, cols] = rank[comp]
+    rank[np.argsort(first, kind="stable")] = np.arange(1, count + 1, dtype=np.int32)
+    labels.ravel()[flat] = rank[comp]
     return labels, int(count)
 
 

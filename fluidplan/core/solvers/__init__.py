@@ -129,15 +129,25 @@ def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     # may stop at 0.4 of that bound, where the true residual is rounding noise (measured on
     # serpentines and mazes: the recurrence runs on, the true residual has stalled)
     floor = 0.4 * eps * 2.0 * dmax if dmax else None
+    # on a red-black fine level FCG runs on the black Schur complement (half the vectors,
+    # one product less per step); its residual is the full residual (the red one is zero)
+    red = h.reduced()
+    if red is not None:
+        system = (red.matvec, red.rhs(rhs), red.apply, red.apply_ax)
+    else:
+        system = (h.matvec, rhs, h.apply, h.apply_ax)
+    matvec, b, apply, apply_ax = system
+    y = None
     x = None
     total = 0
     # the FCG recurrence matches the true residual to two digits down to the rounding floor
     # (measured); restart from the true residual until the truth agrees
     inner_tol = tol * 0.8
     for _ in range(4):
-        x, it, hist = _mg.fcg(h.matvec, rhs, h.apply, tol=inner_tol, maxiter=maxiter - total,
-                              x0=x, callback=callback, precond_ax=h.apply_ax, floor=floor)
+        y, it, hist = _mg.fcg(matvec, b, apply, tol=inner_tol, maxiter=maxiter - total, x0=y,
+                              callback=callback, precond_ax=apply_ax, floor=floor, norm=nf)
         total += it
+        x = red.expand(y, rhs) if red is not None else y
         # the true residual with the hierarchy's own (fused) operator, which rounds
         # differently from relative_residual by at most a few times the rounding floor
         # (bounded here by eps (2 dmax |x| + |f|) / |f|): a clear pass needs no more,

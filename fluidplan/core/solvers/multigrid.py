@@ -26,12 +26,50 @@ hierarchy here is built from the free-cell graph itself:
   default.  The hierarchy is a preconditioner for flexible CG
   (:func:`fcg`), or runs as plain cycles for Table I.
 
+How the default cycle is made cheap.  With numpy/scipy only, every cost is
+memory traffic or a Python-level call, so both are counted:
+
+* On a red-black level one cycle (forward sweep from zero, coarse
+  correction, backward sweep) is four sparse products and three vector
+  passes, because the operators are fused at setup::
+
+      t   = b_b + W_br D_r⁻¹ b_r            (forward sweep: x_r = D_r⁻¹ b_r, x_b = D_b⁻¹ t)
+      r_c = (P_rᵀ W_rb D_b⁻¹) t             (the residual is W_rb x_b on red, 0 on black)
+      u   = t + γ (W_br P_r) x_c            (coarse correction, then the black update)
+      x_b = D_b⁻¹ u,   x_r = D_r⁻¹ b_r + (D_r⁻¹ W_rb) x_b
+
+  and ``A x`` costs half a product more: ``(A x)_r = b_r`` exactly and
+  ``(A x)_b = u - W_br x_r``.  Flexible CG and the K-cycle take ``A x`` from
+  there instead of a full product, and the K-cycle's inner products use the
+  exact red part.  ``W_br P_r`` (merged per aggregate) also yields the coarse
+  graph at setup.
+* The outer flexible CG runs on the black Schur complement of the fine level
+  (:class:`_Reduced`, ``S = D_b - W_br D_r⁻¹ W_rb``): the fine cycle already
+  is "eliminate red, act on black, back-substitute", so on ``S`` it needs
+  three products and a half (its first product multiplies ``b_r = 0``) and
+  every Krylov vector is half as long; the iterations are the same.
+* ``γ`` (:data:`GAMMA`) over-corrects the coarse-grid correction, which
+  piecewise-constant aggregation undershoots: fewer iterations on rooms,
+  mazes and serpentines at no cost.
+* Elimination levels number their kept nodes first, so restriction and
+  back-substitution are one product each on contiguous slices; multicolour
+  levels use first-fit Jones-Plassmann (4-5 colours, not 9-10).
+* Sparse products call scipy's compiled ``csr_matvec`` kernel directly
+  (``y += A x`` in place, int32 indices) when it is available; every level
+  owns its work vectors; flexible CG updates its vectors chunk by chunk.
+* Inner products avoid multithreaded BLAS (:func:`_dot`): on a shared
+  machine one threaded ``ddot`` was measured at 8 ms instead of 0.5 ms.
+* Setup works on int32 triplets with scipy's linear COO-to-CSR kernel; on the
+  full grid graph the fine level's aggregates come from the cells alone
+  (:func:`_cell_blocks`), not from a graph search.
+
 Everything is vectorised with numpy/scipy.sparse; nothing loops in Python over
 cells.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,7 +86,133 @@ ELIMINATE_MIN_FRACTION = 0.2
 #: Use the K-cycle on a level when it is at least this many times smaller than
 #: the previous smoothing level (keeps the work of a cycle O(n)).
 KCYCLE_MIN_RATIO = 2.8
+#: The K-cycle skips its second inner step when the first one reduced the
+#: residual of its level by this factor (Notay's ``t``).
+KCYCLE_T = 0.25
 AGG_SHIFT = 1
+#: Over-correction of the coarse-grid correction on the fused path (measured on
+#: 512² maps: 1.5 cut iterations 18 -> 14 on rooms, 19 -> 15 on 3-wide mazes and
+#: 32 -> 21 on serpentines, none lost on open maps; 2.0 starts to lose).
+GAMMA = 1.5
+
+
+def _load_sparsetools():
+    """scipy's compiled CSR kernels, checked once on a tiny matrix; ``None`` if unusable.
+
+    ``csr_matvec`` is ``y += A x`` in place (no temporary, no Python-level
+    checks); ``coo_tocsr`` is a linear counting sort; ``csr_sort_indices`` and
+    ``csr_sum_duplicates`` merge parallel entries.  They are private scipy API,
+    so every use has a public fallback.
+    """
+    try:
+        from scipy.sparse import _sparsetools as st
+
+        r = np.array([1, 0, 1, 1], dtype=np.int32)
+        c = np.array([1, 1, 0, 1], dtype=np.int32)
+        v = np.array([1.0, 2.0, 3.0, 4.0])
+        ip, ix, dx = np.empty(3, np.int32), np.empty(4, np.int32), np.empty(4)
+        st.coo_tocsr(2, 2, 4, r, c, v, ip, ix, dx)
+        st.csr_sort_indices(2, ip, ix, dx)
+        st.csr_sum_duplicates(2, 2, ip, ix, dx)
+        y = np.ones(2)
+        st.csr_matvec(2, 2, ip, ix, dx, np.array([10.0, 100.0]), y)
+        if list(ip) == [0, 1, 3] and y[0] == 201.0 and y[1] == 531.0:
+            return st
+    except Exception:  # pragma: no cover - a changed private API
+        pass
+    return None  # pragma: no cover
+
+
+_ST = _load_sparsetools()
+
+
+def _dot(x: np.ndarray, y: np.ndarray) -> float:
+    """``x · y`` without multithreaded BLAS (single-threaded, predictable on busy cores)."""
+    return float(np.einsum("i,i->", x, y))
+
+
+def _itype(size: int):
+    """The index dtype for arrays indexing ``size`` things (int32 unless too many)."""
+    return np.int32 if size < 2**31 - 1 else np.int64
+
+
+class _Csr:
+    """A CSR matrix kept as raw arrays; :meth:`addmul` is ``y += A @ x`` in place."""
+
+    __slots__ = ("m", "k", "indptr", "indices", "data", "_mat")
+
+    def __init__(self, m: int, k: int, indptr, indices, data):
+        self.m, self.k = int(m), int(k)
+        idx = _itype(max(int(indices.size), self.m, self.k))
+        self.indptr = np.ascontiguousarray(indptr, dtype=idx)
+        self.indices = np.ascontiguousarray(indices, dtype=idx)
+        self.data = np.ascontiguousarray(data, dtype=np.float64)
+        self._mat = None
+        if _ST is None:  # pragma: no cover - fallback
+            self._mat = self.scipy()
+
+    @classmethod
+    def from_coo(cls, m: int, k: int, rows, cols, vals, *, merge: bool = False) -> _Csr:
+        """The ``m x k`` matrix with entries ``(rows, cols, vals)``.
+
+        Parallel entries stay separate unless ``merge`` (they add up either
+        way in a product; merging only saves work).
+        """
+        nnz = int(rows.size)
+        idx = _itype(max(nnz, m, k))
+        vals = np.asarray(vals, dtype=np.float64)
+        if _ST is None:  # pragma: no cover - fallback
+            mat = sp.coo_matrix((vals, (rows, cols)), shape=(m, k)).tocsr()
+            return cls(m, k, mat.indptr, mat.indices, mat.data)
+        indptr = np.empty(m + 1, dtype=idx)
+        indices = np.empty(nnz, dtype=idx)
+        data = np.empty(nnz)
+        _ST.coo_tocsr(m, k, nnz, np.asarray(rows, dtype=idx), np.asarray(cols, dtype=idx),
+                      vals, indptr, indices, data)
+        if merge:
+            _ST.csr_sort_indices(m, indptr, indices, data)
+            _ST.csr_sum_duplicates(m, k, indptr, indices, data)
+            nnz = int(indptr[-1])
+            indices, data = indices[:nnz].copy(), data[:nnz].copy()
+        return cls(m, k, indptr, indices, data)
+
+    @property
+    def nnz(self) -> int:
+        return int(self.data.size)
+
+    def rows(self) -> np.ndarray:
+        """The row of every stored entry."""
+        return np.repeat(np.arange(self.m, dtype=self.indices.dtype), np.diff(self.indptr))
+
+    def remap_columns(self, inv: np.ndarray) -> None:
+        """Renumber the columns: column ``j`` becomes ``inv[j]``."""
+        self.indices = np.ascontiguousarray(inv[self.indices], dtype=self.indices.dtype)
+        if self._mat is not None:  # pragma: no cover - fallback
+            self._mat = self.scipy()
+
+    def scale(self, factor: float) -> None:
+        self.data *= factor
+        if self._mat is not None:  # pragma: no cover - fallback
+            self._mat = self.scipy()
+
+    def row_slice(self, lo: int, hi: int) -> _Csr:
+        s, e = int(self.indptr[lo]), int(self.indptr[hi])
+        return _Csr(hi - lo, self.k, self.indptr[lo:hi + 1] - s, self.indices[s:e],
+                    self.data[s:e])
+
+    def addmul(self, x: np.ndarray, y: np.ndarray) -> None:
+        if self._mat is None:
+            _ST.csr_matvec(self.m, self.k, self.indptr, self.indices, self.data, x, y)
+        else:  # pragma: no cover - fallback
+            y += self._mat @ x
+
+    def matmul(self, x: np.ndarray) -> np.ndarray:
+        y = np.zeros(self.m)
+        self.addmul(x, y)
+        return y
+
+    def scipy(self) -> sp.csr_matrix:
+        return sp.csr_matrix((self.data, self.indices, self.indptr), shape=(self.m, self.k))
 
 
 def _prio(n: int) -> np.ndarray:
@@ -66,113 +230,186 @@ def _laplacian(n, a, b, w, d):
 
 
 def _coloring(n, a, b, br, bc) -> np.ndarray:
-    """A proper colouring: block-lattice parity if it works, else Jones-Plassmann."""
+    """A proper colouring: block-lattice parity if it works, else Jones-Plassmann.
+
+    Jones-Plassmann here takes the largest degree first and gives each winner
+    the smallest colour its coloured neighbours leave free (first fit): after
+    eliminations that is 4-5 colours where plain rounds gave 9-10, and every
+    colour costs a few calls per sweep.
+    """
     if br is not None:
         parity = ((br + bc) & 1).astype(np.int32)
         if a.size == 0 or np.all(parity[a] != parity[b]):
             return parity
-    color = np.full(n, -1, dtype=np.int32)
-    prio = _prio(n)
+    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    prio = deg.astype(np.float64) * 2.0**32 + _prio(n).astype(np.float64)
+    first_fit = n == 0 or int(deg.max()) < 62
+    color = np.full(n, -1, dtype=np.int64)
+    used = np.zeros(n, dtype=np.int64)      # bit c set: a coloured neighbour has colour c
+    aa, bb = np.concatenate([a, b]), np.concatenate([b, a])
     c = 0
     while True:
         un = color < 0
         if not un.any():
-            return color
+            return color.astype(np.int32)
         win = un.copy()
         both = un[a] & un[b]
         ea, eb = a[both], b[both]
-        lose = np.where(prio[ea] < prio[eb], ea, eb)
-        win[lose] = False
-        color[win] = c
-        c += 1
+        win[np.where(prio[ea] < prio[eb], ea, eb)] = False
+        wi = np.flatnonzero(win)
+        if first_fit:
+            free = ~used[wi]
+            color[wi] = np.log2((free & -free).astype(np.float64)).astype(np.int64)
+            e = win[aa] & (color[bb] < 0)
+            np.bitwise_or.at(used, bb[e], np.left_shift(1, color[aa[e]]))
+        else:  # pragma: no cover - degree >= 62 never happens on grid graphs
+            color[wi] = c
+            c += 1
 
 
 @dataclass(eq=False)
 class _Smooth:
-    """A level with multicolour Gauss-Seidel; nodes are sorted by colour."""
+    """A level with multicolour Gauss-Seidel; nodes are sorted by colour.
+
+    Two colours (``rb``): the red rows are ``[0, nr)``, the black ``[nr, n)``
+    and the off-diagonal weights are kept as ``W_br`` and ``D_r⁻¹ W_rb``; the
+    fused transfer operators ``rp = P_rᵀ W_rb D_b⁻¹`` and ``m2 = W_br P_r``
+    are added once the next level's numbering is final.  More colours: one
+    row block ``slabs[k]`` of ``W`` per colour, and its parts in the columns of
+    earlier (``lower``) and later (``upper``) colours for the sweep from zero.
+    """
 
     n: int
     d: np.ndarray
     invd: np.ndarray
-    bounds: np.ndarray          # colour k occupies [bounds[k], bounds[k+1])
-    slabs: list                 # row blocks, per colour, of the off-diagonal weights W
+    bounds: np.ndarray          # colour k occupies [bounds[k], bounds[k + 1])
+    slabs: list | None = None   # multicolour: row blocks of W, per colour
+    lower: list | None = None   # multicolour: the columns of earlier colours of each slab
+    upper: list | None = None   # multicolour: the columns of later colours of each slab
     agg: np.ndarray | None = None   # node -> next-level node (aggregation)
     kcycle: bool = False
+    wbr: _Csr | None = None     # red-black: W_br (black rows, red columns)
+    wrbs: _Csr | None = None    # red-black: D_r⁻¹ W_rb (red rows, black columns)
+    rp: _Csr | None = None      # red-black: P_rᵀ W_rb D_b⁻¹ (coarse rows, black columns)
+    m2: _Csr | None = None      # red-black: W_br P_r (black rows, coarse columns)
+    buf: dict = field(default_factory=dict)
+    out_perm: np.ndarray | None = None   # a renumbering of the next level not yet applied
+
+    @property
+    def rb(self) -> bool:
+        return self.wbr is not None
+
+    @property
+    def nr(self) -> int:
+        return int(self.bounds[1])
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         """``A x = d x - W x``."""
+        if self.rb:
+            nr = self.nr
+            y = np.empty(self.n)
+            t = self.wrbs.matmul(x[nr:])
+            np.subtract(x[:nr], t, out=y[:nr])
+            y[:nr] *= self.d[:nr]
+            yb = y[nr:]
+            np.multiply(self.d[nr:], x[nr:], out=yb)
+            yb -= self.wbr.matmul(x[:nr])
+            return y
         y = self.d * x
         for k, slab in enumerate(self.slabs):
-            y[self.bounds[k]:self.bounds[k + 1]] -= slab @ x
+            y[self.bounds[k]:self.bounds[k + 1]] -= slab.matmul(x)
         return y
+
+    def _colour_update(self, k: int, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The Gauss-Seidel value of colour ``k`` given the others (a new array)."""
+        lo, hi = self.bounds[k], self.bounds[k + 1]
+        if self.rb:
+            nr = self.nr
+            if k == 0:
+                new = b[:nr] * self.invd[:nr]
+                self.wrbs.addmul(x[nr:], new)
+            else:
+                new = b[nr:].copy()
+                self.wbr.addmul(x[:nr], new)
+                new *= self.invd[nr:]
+            return new
+        new = b[lo:hi].copy()
+        self.slabs[k].addmul(x, new)
+        new *= self.invd[lo:hi]
+        return new
 
     def sweep(self, b: np.ndarray, x: np.ndarray, reverse: bool = False,
               omega: float = 1.0) -> None:
         """One Gauss-Seidel (SOR if ``omega != 1``) sweep over the colours, in place."""
-        ncol = len(self.slabs)
+        ncol = len(self.bounds) - 1
         order = range(ncol - 1, -1, -1) if reverse else range(ncol)
         for k in order:
             lo, hi = self.bounds[k], self.bounds[k + 1]
-            new = (b[lo:hi] + self.slabs[k] @ x) * self.invd[lo:hi]
+            new = self._colour_update(k, b, x)
             if omega == 1.0:
                 x[lo:hi] = new
             else:
                 x[lo:hi] += omega * (new - x[lo:hi])
 
     def sweep_from_zero(self, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """A forward sweep from ``x = 0``; returns ``(x, b - A x)``.
-
-        The first colour needs no product, and the residual of the last colour
-        is exactly zero after its own update, so it is never computed: on a
-        red-black level the residual costs half a product.
-        """
+        """A forward sweep from ``x = 0``; returns ``(x, b - A x)``."""
         x = np.zeros(self.n)
-        r = np.zeros(self.n)
-        bounds = self.bounds
-        lo, hi = bounds[0], bounds[1]
-        np.multiply(b[lo:hi], self.invd[lo:hi], out=x[lo:hi])
-        ncol = len(self.slabs)
-        for k in range(1, ncol):
-            lo, hi = bounds[k], bounds[k + 1]
-            t = self.slabs[k] @ x
-            t += b[lo:hi]
-            np.multiply(t, self.invd[lo:hi], out=x[lo:hi])
-        for k in range(ncol - 1):
-            lo, hi = bounds[k], bounds[k + 1]
-            t = self.slabs[k] @ x
-            t += b[lo:hi]
-            t -= self.d[lo:hi] * x[lo:hi]
-            r[lo:hi] = t
-        return x, r
+        self.sweep(b, x)
+        return x, b - self.matvec(x)
 
 
 @dataclass(eq=False)
 class _Eliminate:
-    """An exact elimination of an independent set F of degree-1/2 nodes."""
+    """An exact elimination of an independent set F of degree-1/2 nodes.
+
+    The level's nodes are numbered kept-first: ``C = [0, nk)`` in the next
+    level's order, ``F = [nk, n)``.  The Schur complement's right-hand side is
+    ``b_C + W_CF D_F⁻¹ b_F`` and the back-substitution
+    ``x_F = D_F⁻¹ b_F + D_F⁻¹ W_FC x_C``, both one product on contiguous slices.
+    """
 
     n: int
-    keep: np.ndarray        # kept nodes (their order is the next level's numbering)
-    elim: np.ndarray        # eliminated nodes
     nbr: np.ndarray         # (|F|, 2) next-level neighbours of each F node (dup. for degree 1)
     wt: np.ndarray          # (|F|, 2) weights (0 for the padding of degree-1 nodes)
     invd: np.ndarray        # 1 / d_f
     n_next: int = 0
+    prev: object = None     # the level before (its output numbering is this level's input)
+    emat: _Csr | None = None    # (nk, |F|): W_CF D_F⁻¹
+    qmat: _Csr | None = None    # (|F|, nk): D_F⁻¹ W_FC
+    buf: dict = field(default_factory=dict)
+    out_perm: np.ndarray | None = None   # a renumbering of the next level not yet applied
 
-    def restrict(self, b: np.ndarray) -> np.ndarray:
+    def finalize(self) -> None:
+        nk, nf = self.n_next, self.n - self.n_next
+        one = self.wt[:, 1] > 0.0            # degree-2 nodes have a second neighbour
+        f = np.arange(nf, dtype=_itype(nf))
+        r = np.concatenate([f, f[one]])
+        c = np.concatenate([self.nbr[:, 0], self.nbr[one, 1]])
+        v = np.concatenate([self.wt[:, 0] * self.invd, self.wt[one, 1] * self.invd[one]])
+        self.qmat = _Csr.from_coo(nf, nk, r, c, v)
+        self.emat = _Csr.from_coo(nk, nf, c, r, v)
+
+    def restrict(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side of the Schur complement: b_C + A_CF D_FF⁻¹ b_F (signs of L)."""
-        bc = b[self.keep].copy()
-        bf = b[self.elim] * self.invd
-        bc += np.bincount(self.nbr[:, 0], weights=self.wt[:, 0] * bf, minlength=self.n_next)
-        bc += np.bincount(self.nbr[:, 1], weights=self.wt[:, 1] * bf, minlength=self.n_next)
-        return bc
+        nk = self.n_next
+        if out is None:
+            out = np.empty(nk)
+        np.copyto(out, b[:nk])
+        self.emat.addmul(b[nk:], out)
+        return out
 
-    def prolong(self, b: np.ndarray, xc: np.ndarray) -> np.ndarray:
-        """Back-substitution: x_F = D_FF⁻¹ (b_F + W_FC x_C)."""
-        x = np.empty(self.n)
-        x[self.keep] = xc
-        x[self.elim] = (b[self.elim] + self.wt[:, 0] * xc[self.nbr[:, 0]]
-                        + self.wt[:, 1] * xc[self.nbr[:, 1]]) * self.invd
-        return x
+    def prolong(self, b: np.ndarray, xc: np.ndarray | None, out: np.ndarray | None = None
+                ) -> np.ndarray:
+        """Back-substitution: x_F = D_FF⁻¹ (b_F + W_FC x_C); ``xc = None``: already in out."""
+        nk = self.n_next
+        if out is None:
+            out = np.empty(self.n)
+        if xc is not None:
+            out[:nk] = xc
+        xf = out[nk:]
+        np.multiply(b[nk:], self.invd, out=xf)
+        self.qmat.addmul(out[:nk], xf)
+        return out
 
 
 @dataclass(eq=False)
@@ -183,11 +420,13 @@ class _Direct:
     lu: object = None
     L: sp.csr_matrix | None = None
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        x = np.zeros(self.n)
+    def solve(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        if out is None:
+            out = np.empty(self.n)
+        out[0] = 0.0
         if self.n > 1:
-            x[1:] = self.lu.solve(b[1:])
-        return x
+            out[1:] = self.lu.solve(b[1:])
+        return out
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         return self.L @ x
@@ -208,17 +447,27 @@ class Hierarchy:
     sweeps: int = 1
     coarse_sweeps: int | None = None   # the seed's schedule relaxes the coarsest level
     info: dict = field(default_factory=dict)
-    A0: sp.csr_matrix | None = None    # the fine operator, when level 0 cannot apply it
+    A0: _Csr | None = None             # the fine operator, when level 0 cannot apply it
+    dmax: float | None = None          # the fine operator's largest degree
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         """The fine operator ``A x`` (in fine-level order)."""
         if self.A0 is not None:
-            return self.A0 @ x
+            return self.A0.matmul(x)
         return self.levels[0].matvec(x)
 
     @property
     def fine(self):
         return self.levels[0]
+
+    def max_degree(self) -> float | None:
+        """The largest weighted degree of the fine operator."""
+        return self.dmax
+
+    @property
+    def fast(self) -> bool:
+        """The default schedule (K- or V-cycle, one sweep) runs the fused code path."""
+        return self.cycle in ("K", "V") and self.sweeps == 1 and self.coarse_sweeps is None
 
     def to_fine(self, v: np.ndarray) -> np.ndarray:
         return v[self.perm]
@@ -229,12 +478,202 @@ class Hierarchy:
     # -- one preconditioner application -----------------------------------------
     def apply(self, b: np.ndarray) -> np.ndarray:
         """Approximate ``A⁻¹ b`` with one cycle from a zero guess (fine-level order)."""
+        if self.fast:
+            x = np.empty(b.size)
+            self._fcycle(0, b, x, None)
+            return x
         return self._cycle(0, b)
 
+    def apply_ax(self, b: np.ndarray, x: np.ndarray, ax: np.ndarray) -> None:
+        """``x = B b`` (one cycle, as :meth:`apply`) and ``ax = A x``, into the given arrays.
+
+        On a red-black fine level ``A x`` costs half a product (see the module notes).
+        """
+        lv = self.levels[0]
+        if self.fast and isinstance(lv, _Smooth):
+            if lv.rb:
+                ax[:lv.nr] = b[:lv.nr]          # (A x)_r = b_r exactly
+                self._fcycle(0, b, x, ax[lv.nr:])
+            else:
+                self._fcycle(0, b, x, ax)
+            return
+        x[:] = self.apply(b)
+        ax[:] = self.matvec(x)
+
+    def reduced(self) -> _Reduced | None:
+        """The black Schur complement of a red-black fine level (see :class:`_Reduced`)."""
+        lv = self.levels[0]
+        if self.fast and isinstance(lv, _Smooth) and lv.rb and lv.agg is not None:
+            return _Reduced(self, lv)
+        return None
+
+    # -- the fused path (default schedule) ------------------------------------------
+    def _fvisit(self, k: int, b: np.ndarray, out: np.ndarray) -> None:
+        lv = self.levels[k]
+        if self.cycle == "K" and isinstance(lv, _Smooth) and lv.kcycle:
+            self._kcycle(k, b, out)
+        else:
+            self._fcycle(k, b, out, None)
+
+    def _fcycle(self, k: int, b: np.ndarray, x: np.ndarray, ax: np.ndarray | None) -> None:
+        """``x = B_k b``; with ``ax`` also ``A_k x`` (smoothing levels only).
+
+        On a red-black level ``ax`` is the black part only: the red part is ``b_r``.
+        """
+        lv = self.levels[k]
+        if isinstance(lv, _Direct):
+            lv.solve(b, x)
+            return
+        buf = lv.buf
+        if isinstance(lv, _Eliminate):
+            bc = buf["bc"]
+            lv.restrict(b, bc)
+            self._fvisit(k + 1, bc, x[:lv.n_next])
+            lv.prolong(b, None, x)
+            return
+        if lv.rb:
+            self._rb_cycle(k, lv, b, x, ax)
+        else:
+            self._mc_cycle(k, lv, b, x, ax)
+
+    def _rb_cycle(self, k, lv, b, x, ax) -> None:
+        nr = lv.nr
+        buf = lv.buf
+        t, rc, xc = buf["t"], buf["rc"], buf["xc"]
+        br, bb = b[:nr], b[nr:]
+        xr, xb = x[:nr], x[nr:]
+        invd = lv.invd
+        # forward sweep from zero: x_r = D_r⁻¹ b_r (kept in x_r), t = b_b + W_br x_r
+        np.multiply(br, invd[:nr], out=xr)
+        np.copyto(t, bb)
+        lv.wbr.addmul(xr, t)
+        # restricted residual (red part only; the black residual is zero)
+        rc.fill(0.0)
+        lv.rp.addmul(t, rc)
+        self._fvisit(k + 1, rc, xc)
+        # coarse correction folded into the backward sweep (black, then red)
+        lv.m2.addmul(xc, t)
+        np.multiply(t, invd[nr:], out=xb)
+        lv.wrbs.addmul(xb, xr)
+        if ax is not None:
+            # (A x)_r = b_r (the red update came last); (A x)_b = d_b x_b - W_br x_r
+            ax.fill(0.0)
+            lv.wbr.addmul(xr, ax)
+            np.subtract(t, ax, out=ax)
+
+    def _mc_cycle(self, k, lv, b, x, ax) -> None:
+        """Multicolour levels: forward sweep, coarse correction, backward sweep."""
+        bounds, invd, d = lv.bounds, lv.invd, lv.d
+        ncol = len(bounds) - 1
+        buf = lv.buf
+        r, rc, xc = buf["r"], buf["rc"], buf["xc"]
+        x.fill(0.0)
+        for c in range(ncol):      # forward sweep from zero: only earlier colours are set
+            lo, hi = bounds[c], bounds[c + 1]
+            xs = x[lo:hi]
+            np.copyto(xs, b[lo:hi])
+            if c:
+                lv.lower[c].addmul(x, xs)
+            xs *= invd[lo:hi]
+        last = bounds[ncol - 1]
+        for c in range(ncol - 1):  # residual: b - d x + L x = 0 by the update, so r = U x
+            lo, hi = bounds[c], bounds[c + 1]
+            rs = r[lo:hi]
+            rs.fill(0.0)
+            lv.upper[c].addmul(x, rs)
+        rc.fill(0.0)
+        lv.rp.addmul(r[:last], rc)
+        self._fvisit(k + 1, rc, xc)
+        lv.m2.addmul(xc, x)
+        for c in range(ncol - 1, -1, -1):
+            lo, hi = bounds[c], bounds[c + 1]
+            new = b[lo:hi].copy()
+            lv.slabs[c].addmul(x, new)
+            np.multiply(new, invd[lo:hi], out=x[lo:hi])
+        if ax is not None:
+            lo, hi = bounds[0], bounds[1]
+            ax[lo:hi] = b[lo:hi]
+            for c in range(1, ncol):
+                lo, hi = bounds[c], bounds[c + 1]
+                s = ax[lo:hi]
+                s.fill(0.0)
+                lv.slabs[c].addmul(x, s)
+                np.subtract(d[lo:hi] * x[lo:hi], s, out=s)
+
+    def _kcycle(self, k: int, r: np.ndarray, out: np.ndarray) -> None:
+        """Two steps of flexible CG on level ``k`` (Notay 2008), the K-cycle, into ``out``."""
+        lv = self.levels[k]
+        if lv.rb:
+            self._kcycle_rb(k, lv, r, out)
+            return
+        buf = lv.buf
+        c1, v1 = out, buf["v1"]
+        self._fcycle(k, r, c1, v1)
+        rho1 = _dot(c1, v1)
+        a1 = _dot(c1, r)
+        if not rho1 > 0.0:
+            return
+        alpha = a1 / rho1
+        r2 = buf["r2"]
+        np.multiply(v1, -alpha, out=r2)
+        r2 += r
+        if _dot(r2, r2) <= KCYCLE_T * KCYCLE_T * _dot(r, r):
+            c1 *= alpha
+            return
+        c2, v2 = buf["c2"], buf["v2"]
+        self._fcycle(k, r2, c2, v2)
+        g = _dot(c2, v1)
+        rho2 = _dot(c2, v2) - g * g / rho1
+        a2 = _dot(c2, r2)
+        if not rho2 > 0.0:
+            c1 *= alpha
+            return
+        c1 *= alpha - g * a2 / (rho1 * rho2)
+        c2 *= a2 / rho2
+        c1 += c2
+
+    def _kcycle_rb(self, k: int, lv: _Smooth, r: np.ndarray, out: np.ndarray) -> None:
+        """The K-cycle on a red-black level: ``(A c)_r = r_r``, so only black parts are formed."""
+        nr = lv.nr
+        buf = lv.buf
+        rr, rb = r[:nr], r[nr:]
+        c1, v1 = out, buf["v1"]
+        self._fcycle(k, r, c1, v1)
+        cr = _dot(c1[:nr], rr)
+        rho1 = cr + _dot(c1[nr:], v1)
+        a1 = cr + _dot(c1[nr:], rb)
+        if not rho1 > 0.0:
+            return
+        alpha = a1 / rho1
+        r2 = buf["r2"]
+        r2r, r2b = r2[:nr], r2[nr:]
+        np.multiply(rr, 1.0 - alpha, out=r2r)
+        np.multiply(v1, -alpha, out=r2b)
+        r2b += rb
+        nrr = _dot(rr, rr)
+        if ((1.0 - alpha) ** 2 * nrr + _dot(r2b, r2b)
+                <= KCYCLE_T * KCYCLE_T * (nrr + _dot(rb, rb))):
+            c1 *= alpha
+            return
+        c2, v2 = buf["c2"], buf["v2"]
+        self._fcycle(k, r2, c2, v2)
+        c2r = _dot(c2[:nr], rr)
+        c2b = c2[nr:]
+        g = c2r + _dot(c2b, v1)
+        rho2 = (1.0 - alpha) * c2r + _dot(c2b, v2) - g * g / rho1
+        a2 = (1.0 - alpha) * c2r + _dot(c2b, r2b)
+        if not rho2 > 0.0:
+            c1 *= alpha
+            return
+        c2 *= a2 / rho2
+        c1 *= alpha - g * a2 / (rho1 * rho2)
+        c1 += c2
+
+    # -- the general path (the seed's schedule, W-cycles, several sweeps) -----------
     def _visit(self, k: int, b: np.ndarray) -> np.ndarray:
         lv = self.levels[k]
         if isinstance(lv, _Smooth) and lv.kcycle and self.cycle == "K":
-            return self._kcycle(k, b)
+            return self._kcycle_general(k, b)
         if isinstance(lv, _Smooth) and self.cycle == "W":
             x = self._cycle(k, b)
             return x + self._cycle(k, b - lv.matvec(x))
@@ -246,75 +685,229 @@ class Hierarchy:
             return lv.solve(b)
         if isinstance(lv, _Eliminate):
             return lv.prolong(b, self._visit(k + 1, lv.restrict(b)))
+        x = np.zeros(lv.n)
         if lv.agg is None:  # the seed's schedule: relax the coarsest grid instead of solving
-            x, _ = lv.sweep_from_zero(b)
-            for _ in range(1, self.coarse_sweeps or 1):
+            for _ in range(self.coarse_sweeps or 1):
                 lv.sweep(b, x)
             lv.sweep(b, x, reverse=True)
             return x
-        x, r = lv.sweep_from_zero(b)
-        if self.sweeps > 1:
-            for _ in range(1, self.sweeps):
-                lv.sweep(b, x)
-            r = b - lv.matvec(x)
+        for _ in range(self.sweeps):
+            lv.sweep(b, x)
+        r = b - lv.matvec(x)
         rc = np.bincount(lv.agg, weights=r, minlength=_size(self.levels[k + 1]))
         x += self._visit(k + 1, rc)[lv.agg]
         for _ in range(self.sweeps):
             lv.sweep(b, x, reverse=True)
         return x
 
-    def _kcycle(self, k: int, r: np.ndarray, t: float = 0.25) -> np.ndarray:
-        """Two steps of flexible CG on level ``k`` (Notay 2008), the K-cycle."""
+    def _kcycle_general(self, k: int, r: np.ndarray) -> np.ndarray:
         lv = self.levels[k]
         c1 = self._cycle(k, r)
         v1 = lv.matvec(c1)
-        rho1 = float(c1 @ v1)
-        a1 = float(c1 @ r)
+        rho1 = _dot(c1, v1)
+        a1 = _dot(c1, r)
         if rho1 <= 0.0:
             return c1
         r2 = r - (a1 / rho1) * v1
-        if np.linalg.norm(r2) <= t * np.linalg.norm(r):
+        if _dot(r2, r2) <= KCYCLE_T * KCYCLE_T * _dot(r, r):
             return (a1 / rho1) * c1
         c2 = self._cycle(k, r2)
         v2 = lv.matvec(c2)
-        g = float(c2 @ v1)
-        rho2 = float(c2 @ v2) - g * g / rho1
-        a2 = float(c2 @ r2)
+        g = _dot(c2, v1)
+        rho2 = _dot(c2, v2) - g * g / rho1
+        a2 = _dot(c2, r2)
         if rho2 <= 0.0:
             return (a1 / rho1) * c1
         return (a1 / rho1 - g * a2 / (rho1 * rho2)) * c1 + (a2 / rho2) * c2
+
+
+class _Reduced:
+    """Flexible CG on the black Schur complement of a red-black fine level.
+
+    Red nodes are coupled to black nodes only, so eliminating them is exact:
+    ``S x_b = g`` with ``S = D_b - W_br D_r⁻¹ W_rb`` (again a Laplacian, on
+    half the nodes) and ``g = b_b + W_br D_r⁻¹ b_r``, then
+    ``x_r = D_r⁻¹ (b_r + W_rb x_b)``.  The red residual of that ``x`` is zero,
+    so its residual is ``S``'s.  The fine cycle already is "reduce, act on the
+    black nodes, back-substitute", so as a preconditioner of ``S`` it loses its
+    first product (``b_r = 0``) and still gives ``S z`` for half a product,
+    and every vector of the Krylov iteration is half as long.
+    """
+
+    def __init__(self, h: Hierarchy, lv: _Smooth):
+        self.h, self.lv = h, lv
+        self.nr = lv.nr
+        self.nb = lv.n - lv.nr
+        self.xr = np.zeros(self.nr)
+
+    def rhs(self, b: np.ndarray) -> np.ndarray:
+        """``g = b_b + W_br D_r⁻¹ b_r``."""
+        lv, nr = self.lv, self.nr
+        s = b[:nr] * lv.invd[:nr]
+        g = b[nr:].copy()
+        lv.wbr.addmul(s, g)
+        return g
+
+    def matvec(self, xb: np.ndarray) -> np.ndarray:
+        """``S x_b = D_b x_b - W_br (D_r⁻¹ W_rb x_b)``."""
+        lv = self.lv
+        xr = self.xr
+        xr.fill(0.0)
+        lv.wrbs.addmul(xb, xr)
+        y = np.zeros(self.nb)
+        lv.wbr.addmul(xr, y)
+        np.subtract(lv.d[self.nr:] * xb, y, out=y)
+        return y
+
+    def apply_ax(self, r: np.ndarray, z: np.ndarray, w: np.ndarray) -> None:
+        """``z = B_S r`` (the fine cycle with ``b_r = 0``) and ``w = S z``."""
+        lv, h = self.lv, self.h
+        buf = lv.buf
+        rc, xc = buf["rc"], buf["xc"]
+        np.copyto(w, r)                   # w holds t = r (+ the coarse correction)
+        rc.fill(0.0)
+        lv.rp.addmul(w, rc)
+        h._fvisit(1, rc, xc)
+        lv.m2.addmul(xc, w)
+        np.multiply(w, lv.invd[self.nr:], out=z)
+        xr = self.xr
+        xr.fill(0.0)
+        lv.wrbs.addmul(z, xr)
+        # S z = D_b z - W_br D_r⁻¹ W_rb z = t - W_br x_r
+        t = buf["t"]
+        t.fill(0.0)
+        lv.wbr.addmul(xr, t)
+        w -= t
+
+    def apply(self, r: np.ndarray) -> np.ndarray:
+        z = np.empty(self.nb)
+        w = np.empty(self.nb)
+        self.apply_ax(r, z, w)
+        return z
+
+    def expand(self, xb: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The fine-level vector: ``x_b`` and its exact red part."""
+        lv, nr = self.lv, self.nr
+        x = np.empty(lv.n)
+        np.multiply(b[:nr], lv.invd[:nr], out=x[:nr])
+        lv.wrbs.addmul(xb, x[:nr])
+        x[nr:] = xb
+        return x
 
 
 def _size(lv) -> int:
     return lv.n
 
 
-def _smooth_level(n, a, b, w, br, bc):
-    """A smoothing level from an edge list; returns (level, order) with nodes colour-sorted."""
+def _smooth_level(n, a, b, w, br, bc, d=None):
+    """A smoothing level from an edge list; returns (level, order, inv, a, b).
+
+    Nodes are colour-sorted: ``order`` lists the old node of each new one,
+    ``inv`` the new node of each old one, and ``a, b`` are the renumbered edges
+    (red endpoint first on a red-black level).  ``d``, if given, is the
+    weighted degree in the old numbering.
+    """
+    it = _itype(n)
     color = _coloring(n, a, b, br, bc)
-    order = np.argsort(color, kind="stable")
-    inv = np.empty(n, dtype=np.int64)
-    inv[order] = np.arange(n)
-    a, b = inv[a], inv[b]
-    counts = np.bincount(color, minlength=int(color.max()) + 1 if n else 1)
-    bounds = np.concatenate([[0], np.cumsum(counts)])
-    d = np.bincount(a, weights=w, minlength=n) + np.bincount(b, weights=w, minlength=n)
-    W = sp.csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]), np.concatenate([b, a]))),
-                      shape=(n, n))
-    W.sort_indices()
-    slabs = [W[bounds[k]:bounds[k + 1]] for k in range(len(counts))]
-    del W
-    invd = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0), 0.0)
-    lv = _Smooth(n=n, d=d, invd=invd, bounds=bounds, slabs=slabs)
+    ncol = int(color.max()) + 1 if n else 1
+    if ncol <= 2:
+        order = np.concatenate([np.flatnonzero(color == 0), np.flatnonzero(color == 1)])
+    else:
+        order = np.argsort(color, kind="stable")
+    order = order.astype(it, copy=False)
+    inv = np.empty(n, dtype=it)
+    inv[order] = np.arange(n, dtype=it)
+    counts = np.bincount(color, minlength=2)
+    bounds = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    if ncol <= 2:
+        nr = int(bounds[1])
+        # orient every edge red -> black in the old numbering, then renumber
+        red_a = color[a] == 0
+        lo = inv[np.where(red_a, a, b)]
+        hi = inv[np.where(red_a, b, a)]
+        del red_a
+        a, b = lo, hi
+    else:
+        a, b = inv[a], inv[b]
+    if d is None:
+        d = np.bincount(a, weights=w, minlength=n)
+        d += np.bincount(b, weights=w, minlength=n)
+    else:
+        d = d[order].astype(np.float64)
+    invd = np.divide(1.0, d, out=np.zeros(n), where=d > 0)
+    if ncol <= 2:
+        hi = b - nr
+        wbr = _Csr.from_coo(n - nr, nr, hi, a, w)
+        ws = invd[a]
+        ws *= w
+        wrbs = _Csr.from_coo(nr, n - nr, a, hi, ws)
+        del hi, ws
+        lv = _Smooth(n=n, d=d, invd=invd, bounds=bounds[:3], wbr=wbr, wrbs=wrbs)
+    else:
+        W = _Csr.from_coo(n, n, np.concatenate([a, b]), np.concatenate([b, a]),
+                          np.concatenate([w, w]))
+        slabs = [W.row_slice(int(bounds[k]), int(bounds[k + 1])) for k in range(ncol)]
+        lower, upper = [], []
+        for k, slab in enumerate(slabs):
+            r = slab.rows()
+            low = slab.indices < bounds[k]
+            for part, keep in ((lower, low), (upper, ~low)):
+                part.append(_Csr.from_coo(slab.m, n, r[keep], slab.indices[keep],
+                                          slab.data[keep]))
+        lv = _Smooth(n=n, d=d, invd=invd, bounds=bounds, slabs=slabs, lower=lower, upper=upper)
     return lv, order, inv, a, b
 
 
-def _eliminate(n, a, b, w):
+def _finalize_smooth(lv: _Smooth, n_next: int, fast: bool, gamma: float = 1.0) -> None:
+    """Fused transfer operators and work vectors, once ``lv.agg`` is final.
+
+    ``gamma`` scales the coarse-grid correction (over-correction, measured:
+    piecewise-constant aggregation undershoots smooth errors).
+    """
+    n = lv.n
+    if lv.agg is None:
+        return
+    lv.buf["rc"] = np.zeros(n_next)
+    lv.buf["xc"] = np.zeros(n_next)
+    if lv.kcycle:
+        nv = n - lv.nr if lv.rb else n      # red-black: A c is kept for black nodes only
+        for key, size in (("v1", nv), ("r2", n), ("c2", n), ("v2", nv)):
+            lv.buf[key] = np.zeros(size)
+    if lv.rb:
+        nr = lv.nr
+        nb = n - nr
+        lv.buf["t"] = np.zeros(nb)
+        if not fast:
+            lv.m2 = None
+            return
+        m2 = lv.m2 if lv.m2 is not None else _galerkin_rb(lv, n_next)
+        rows = m2.rows()
+        # P_rᵀ W_rb D_b⁻¹ is the transpose of D_b⁻¹ W_br P_r
+        lv.rp = _Csr.from_coo(n_next, nb, m2.indices, rows, m2.data * lv.invd[nr:][rows])
+        if gamma != 1.0:
+            m2.scale(gamma)
+        lv.m2 = m2
+    else:
+        lv.buf["r"] = np.zeros(n)
+        if not fast:
+            return
+        last = int(lv.bounds[-2])
+        # restriction of the residual (its last colour is zero) and the prolongation
+        it = _itype(n)
+        lv.rp = _Csr.from_coo(n_next, last, lv.agg[:last], np.arange(last, dtype=it),
+                              np.ones(last))
+        lv.m2 = _Csr.from_coo(n, n_next, np.arange(n, dtype=it), lv.agg, np.full(n, gamma))
+
+
+def _eliminate(n, a, b, w, cnt=None):
     """Pick an independent set of degree-1/2 nodes and form the Schur complement.
 
-    Returns ``None`` when too few nodes qualify, else (level, a', b', w', keep).
+    Returns ``None`` when too few nodes qualify, else
+    ``(level, a', b', w', keep, order)`` with ``order`` the level's own
+    numbering (kept nodes first).
     """
-    cnt = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    if cnt is None:
+        cnt = _degree_count(n, a, b)
     cand = (cnt >= 1) & (cnt <= 2)
     if n <= 2 or cand.sum() < ELIMINATE_MIN_FRACTION * n:
         return None
@@ -326,32 +919,31 @@ def _eliminate(n, a, b, w):
     nsel = int(sel.sum())
     if nsel < ELIMINATE_MIN_FRACTION * n or nsel >= n - 1:
         return None
-    keep = np.flatnonzero(~sel)
-    elim = np.flatnonzero(sel)
-    newid = np.full(n, -1, dtype=np.int64)
-    newid[keep] = np.arange(keep.size)
-    fid = np.full(n, -1, dtype=np.int64)
-    fid[elim] = np.arange(elim.size)
-    # incident edges of F nodes (an edge has at most one endpoint in F)
+    it = _itype(n)
+    keep = np.flatnonzero(~sel).astype(it)
+    elim = np.flatnonzero(sel).astype(it)
+    nk, nf = keep.size, elim.size
+    newid = np.full(n, -1, dtype=it)
+    newid[keep] = np.arange(nk, dtype=it)
+    fid = np.full(n, -1, dtype=it)
+    fid[elim] = np.arange(nf, dtype=it)
+    # incident edges of F nodes (an edge has at most one endpoint in F), by F node
     ia, ib = sel[a], sel[b]
-    f_node = np.concatenate([a[ia], b[ib]])
-    other = np.concatenate([b[ia], a[ib]])
-    f_w = np.concatenate([w[ia], w[ib]])
-    o = np.argsort(fid[f_node], kind="stable")
-    f_node, other, f_w = fid[f_node[o]], newid[other[o]], f_w[o]
-    start = np.searchsorted(f_node, np.arange(elim.size))
-    deg = np.bincount(f_node, minlength=elim.size)
-    nbr = np.empty((elim.size, 2), dtype=np.int64)
-    wt = np.zeros((elim.size, 2))
-    nbr[:, 0] = other[start]
-    wt[:, 0] = f_w[start]
+    inc = _Csr.from_coo(nf, nk, np.concatenate([fid[a[ia]], fid[b[ib]]]),
+                        np.concatenate([newid[b[ia]], newid[a[ib]]]),
+                        np.concatenate([w[ia], w[ib]]))
+    start = inc.indptr[:-1]
+    deg = np.diff(inc.indptr)
+    nbr = np.empty((nf, 2), dtype=it)
+    wt = np.zeros((nf, 2))
+    nbr[:, 0] = inc.indices[start]
+    wt[:, 0] = inc.data[start]
     two = deg == 2
     nbr[:, 1] = nbr[:, 0]
-    nbr[two, 1] = other[start[two] + 1]
-    wt[two, 1] = f_w[start[two] + 1]
+    nbr[two, 1] = inc.indices[start[two] + 1]
+    wt[two, 1] = inc.data[start[two] + 1]
     dsum = wt.sum(axis=1)
-    lv = _Eliminate(n=n, keep=keep, elim=elim, nbr=nbr, wt=wt, invd=1.0 / dsum,
-                    n_next=keep.size)
+    lv = _Eliminate(n=n, nbr=nbr, wt=wt, invd=1.0 / dsum, n_next=nk)
     # the remaining graph: untouched edges plus one series edge per degree-2 node
     rest = ~(ia | ib)
     fa, fb = nbr[two, 0], nbr[two, 1]
@@ -359,35 +951,173 @@ def _eliminate(n, a, b, w):
     a2 = np.concatenate([newid[a[rest]], fa])
     b2 = np.concatenate([newid[b[rest]], fb])
     w2 = np.concatenate([w[rest], fw])
-    a2, b2, w2 = _merge_edges(keep.size, a2, b2, w2)
-    return lv, a2, b2, w2, keep
+    a2, b2, w2 = _merge_edges(nk, a2, b2, w2)
+    # the level's own numbering: kept nodes first (see _Eliminate)
+    return lv, a2, b2, w2, keep, np.concatenate([keep, elim])
+
+
+def _degree_count(n, a, b) -> np.ndarray:
+    """The number of neighbours of every node."""
+    cnt = np.bincount(a, minlength=n)
+    cnt += np.bincount(b, minlength=n)
+    return cnt
 
 
 def _merge_edges(n, a, b, w):
     """Sum parallel edges and drop self-loops; returns edges with a < b."""
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     ok = lo != hi
-    m = sp.coo_matrix((w[ok], (lo[ok], hi[ok])), shape=(n, n)).tocsr()
-    m = m.tocoo()
-    return m.row.astype(np.int64), m.col.astype(np.int64), m.data.astype(np.float64)
+    if not ok.all():
+        lo, hi, w = lo[ok], hi[ok], w[ok]
+    m = _Csr.from_coo(n, n, lo, hi, w, merge=True)
+    return m.rows(), m.indices, m.data
 
 
 def _aggregate(n, a, b, w, br, bc):
     """Connected components inside each 2 x 2 block of the block lattice."""
+    nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc)
+    a2, b2, w2 = _merge_edges(nc, agg[a], agg[b], w)
+    return nc, agg, a2, b2, w2, nbr_, nbc_
+
+
+def _block_key(br, bc):
     cbr, cbc = br >> AGG_SHIFT, bc >> AGG_SHIFT
-    width = int(cbc.max()) + 1 if n else 1
-    key = cbr * width + cbc
+    width = int(cbc.max()) + 1 if cbc.size else 1
+    height = int(cbr.max()) + 1 if cbr.size else 1
+    key = cbr.astype(_itype(height * width))
+    key *= width
+    key += cbc
+    return key, cbr, cbc, height * width
+
+
+def _block_components(n, a, b, br, bc):
+    """Aggregates: the components of the intra-block edges ``(a, b)``."""
+    key, cbr, cbc, _ = _block_key(br, bc)
     intra = key[a] == key[b]
-    g = sp.csr_matrix((np.ones(int(intra.sum())), (a[intra], b[intra])), shape=(n, n))
+    del key
+    ia, ib = a[intra], b[intra]
+    g = _Csr.from_coo(n, n, ia, ib, np.ones(ia.size)).scipy()
+    del ia, ib
     nc, agg = connected_components(g, directed=False)
-    agg = agg.astype(np.int64)
-    nbr_ = np.empty(nc, dtype=np.int64)
-    nbc_ = np.empty(nc, dtype=np.int64)
+    del g
+    agg = agg.astype(_itype(n), copy=False)
+    nbr_ = np.empty(nc, dtype=cbr.dtype)
+    nbc_ = np.empty(nc, dtype=cbc.dtype)
     nbr_[agg] = cbr
     nbc_[agg] = cbc
-    inter = ~intra
-    a2, b2, w2 = _merge_edges(nc, agg[a[inter]], agg[b[inter]], w[inter])
+    return nc, agg, nbr_, nbc_
+
+
+def _cell_blocks(n, br, bc):
+    """Aggregates of a level whose nodes are distinct grid cells, from the cells alone.
+
+    The free cells of a 2 x 2 block are connected (through the block) unless
+    they are exactly one diagonal pair, which becomes two aggregates: on a
+    4-connected grid graph this is :func:`_block_components` without a graph
+    search.  (Any aggregation gives a valid Galerkin operator, so a graph
+    that is not a full grid graph only costs convergence, never correctness.)
+    """
+    key, cbr, cbc, nblk = _block_key(br, bc)
+    slot = ((br & 1) << 1) | (bc & 1)                 # 0 (0,0), 1 (0,1), 2 (1,0), 3 (1,1)
+    occ = np.bincount(key, weights=np.left_shift(1, slot), minlength=nblk).astype(np.int8)
+    present = occ != 0
+    cid = np.cumsum(present, dtype=np.int64) - 1
+    nmain = int(cid[-1]) + 1 if nblk else 0
+    occ_n = occ[key]
+    split = ((occ_n == 9) & (slot == 3)) | ((occ_n == 6) & (slot == 2))
+    del occ_n
+    it = _itype(n)
+    agg = cid[key].astype(it)
+    ns = int(split.sum())
+    agg[split] = nmain + np.arange(ns, dtype=it)
+    nc = nmain + ns
+    blocks = np.flatnonzero(present)
+    width = int(cbc.max()) + 1 if n else 1
+    nbr_ = np.empty(nc, dtype=cbr.dtype)
+    nbc_ = np.empty(nc, dtype=cbc.dtype)
+    nbr_[:nmain] = blocks // width
+    nbc_[:nmain] = blocks % width
+    nbr_[nmain:] = cbr[split]
+    nbc_[nmain:] = cbc[split]
+    return nc, agg, nbr_, nbc_
+
+
+def _is_grid_graph(rows, cols, n_edges: int) -> bool:
+    """Whether ``n_edges`` edges can only be the full 4-connected graph of these cells.
+
+    The cells must be distinct and as many as there are 4-adjacent pairs
+    among them (the caller's edges are 4-adjacent pairs, each once): then the
+    edge set is the grid graph and :func:`_cell_blocks` equals the components
+    of each block.  Measured: on a grid graph with 5-10% of the edges removed
+    the cell blocks took 2-3x the iterations of true components, so anything
+    else takes the graph search.
+    """
+    if rows.size == 0:
+        return False
+    h, w = int(rows.max()) + 1, int(cols.max()) + 1
+    if h * w > 64 * rows.size + 4096:      # a sparse scatter of cells: not worth a mask
+        return False
+    mask = np.zeros((h, w), dtype=bool)
+    mask[rows, cols] = True
+    if int(np.count_nonzero(mask)) != rows.size:
+        return False
+    pairs = np.count_nonzero(mask[:, :-1] & mask[:, 1:]) + np.count_nonzero(mask[:-1] & mask[1:])
+    return int(pairs) == n_edges
+
+
+def _galerkin_rb(lv: _Smooth, nc: int) -> _Csr:
+    """``W_br P_r`` of a red-black level: each black row's red neighbours, merged per aggregate."""
+    wbr = lv.wbr
+    return _Csr.from_coo(lv.n - lv.nr, nc, wbr.rows(), lv.agg[:lv.nr][wbr.indices], wbr.data,
+                         merge=True)
+
+
+def _aggregate_rb(lv: _Smooth, a, b, br, bc, cells: bool):
+    """Aggregation of a red-black level, and the coarse graph ``Pᵀ A P`` from ``W_br P_r``.
+
+    Every edge is one entry of ``W_br``; merging ``W_br P_r`` (which the cycle
+    needs anyway, kept as ``lv.m2``) and then its rows by the black node's
+    aggregate gives the coarse edge weights with one pass less over the edges.
+    """
+    n, nr = lv.n, lv.nr
+    if cells:
+        nc, agg, nbr_, nbc_ = _cell_blocks(n, br, bc)
+    else:
+        nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc)
+    lv.agg = agg
+    m2 = _galerkin_rb(lv, nc)
+    ra = agg[nr:][m2.rows()]
+    inter = ra != m2.indices
+    a2, b2, w2 = _merge_edges(nc, ra[inter], m2.indices[inter], m2.data[inter])
+    lv.m2 = m2
     return nc, agg, a2, b2, w2, nbr_, nbc_
+
+
+def _direct_level(n, a, b, w, d=None) -> _Direct:
+    if d is None:
+        d = np.bincount(a, weights=w, minlength=n) + np.bincount(b, weights=w, minlength=n)
+    L = _laplacian(n, a, b, w, d)
+    lu = splu(L[1:, 1:].tocsc()) if n > 1 else None
+    return _Direct(n=n, lu=lu, L=L)
+
+
+def _hugepage_switch():
+    """numpy's switch for ``madvise(MADV_HUGEPAGE)`` on large arrays, or ``None``."""
+    try:
+        from numpy._core import multiarray
+    except ImportError:  # pragma: no cover - numpy < 2
+        from numpy.core import multiarray
+    get = getattr(multiarray, "_get_madvise_hugepage", None)
+    put = getattr(multiarray, "_set_madvise_hugepage", None)
+    return (get, put) if get is not None and put is not None else None
+
+
+_HUGEPAGES = _hugepage_switch()
+#: Ask for transparent huge pages while building the hierarchy.  The setup
+#: allocates and frees many large temporaries; where the kernel compacts memory
+#: on a huge-page fault (``defrag = madvise``, as on the 2-core test machine)
+#: that stalled a 2048² setup for about 1 s.  The solve keeps numpy's default.
+SETUP_HUGEPAGES = False
 
 
 def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
@@ -400,42 +1130,61 @@ def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
     do; with ``coarse_sweeps`` set, the last one is relaxed rather than solved
     (the seed's schedule).  The graph must be connected.
     """
+    previous = None
+    if _HUGEPAGES is not None and not SETUP_HUGEPAGES:
+        previous = _HUGEPAGES[0]()
+        _HUGEPAGES[1](False)
+    try:
+        return _build(rows, cols, edges, max_levels=max_levels, eliminate=eliminate,
+                      coarse_size=coarse_size, cycle=cycle, sweeps=sweeps,
+                      coarse_sweeps=coarse_sweeps)
+    finally:
+        if previous is not None:
+            _HUGEPAGES[1](previous)
+
+
+def _build(rows, cols, edges, *, max_levels, eliminate, coarse_size, cycle, sweeps,
+           coarse_sweeps) -> Hierarchy:
     n = int(rows.size)
-    a = edges[:, 0].astype(np.int64)
-    b = edges[:, 1].astype(np.int64)
+    it = _itype(n)
+    a = np.ascontiguousarray(edges[:, 0], dtype=it)
+    b = np.ascontiguousarray(edges[:, 1], dtype=it)
     w = np.ones(a.size)
     a0, b0 = a, b
-    br = rows.astype(np.int64)
-    bc = cols.astype(np.int64)
+    br = rows.astype(it)
+    bc = cols.astype(it)
     levels: list = []
-    # the level whose map into the next level must follow that level's colour sort
+    # the level whose map into the next level must follow that level's numbering
     pending = None
-    perm = None
+    holder = {"perm": np.arange(n, dtype=it)}
     smooth_sizes: list[int] = []
     n_smooth = 0
+    unit = True     # all edge weights are 1 (the fine level)
+    cells = _is_grid_graph(br, bc, a.size)    # the full grid graph of distinct cells
+    dmax = None
     while True:
         last_grid = max_levels is not None and n_smooth + 1 >= max_levels
         if n <= coarse_size and coarse_sweeps is None or (n <= 1):
-            L = _laplacian(n, a, b, w, np.bincount(a, weights=w, minlength=n)
-                           + np.bincount(b, weights=w, minlength=n))
-            lu = splu(L[1:, 1:].tocsc()) if n > 1 else None
-            levels.append(_Direct(n=n, lu=lu, L=L))
+            levels.append(_direct_level(n, a, b, w))
             break
+        cnt = _degree_count(n, a, b) if eliminate or unit else None
+        if dmax is None:
+            dmax = float(cnt.max()) if n and cnt is not None else 0.0
         if eliminate and not last_grid:
-            res = _eliminate(n, a, b, w)
+            res = _eliminate(n, a, b, w, cnt)
             if res is not None:
-                lv, a, b, w, keep = res
-                if perm is None:
-                    perm = np.arange(n)
+                lv, a, b, w, keep, order = res
+                _renumber_next(pending, order, holder)
+                lv.prev = pending
                 levels.append(lv)
                 pending = lv
                 br, bc = br[keep], bc[keep]
                 n = keep.size
+                unit = cells = False
                 continue
-        lv, order, inv, a, b = _smooth_level(n, a, b, w, br, bc)
-        if perm is None:
-            perm = order
-        _renumber_next(pending, order, inv)
+        lv, order, inv, a, b = _smooth_level(n, a, b, w, br, bc, cnt if unit else None)
+        edges_lv = (a, b, w)
+        _renumber_next(pending, order, holder)
         br, bc = br[order], bc[order]
         if smooth_sizes and n * KCYCLE_MIN_RATIO <= smooth_sizes[-1]:
             lv.kcycle = True
@@ -446,31 +1195,42 @@ def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
             if coarse_sweeps is None:
                 # solve the last grid directly
                 levels.pop()
-                L = _laplacian(n, a, b, w, lv.d)
-                lu = splu(L[1:, 1:].tocsc()) if n > 1 else None
-                levels.append(_Direct(n=n, lu=lu, L=L))
+                levels.append(_direct_level(n, a, b, w, lv.d))
             break
-        nc, agg, a, b, w, br, bc = _aggregate(n, a, b, w, br, bc)
+        if lv.rb:
+            nc, agg, a, b, w, br, bc = _aggregate_rb(lv, a, b, br, bc, cells)
+        else:
+            nc, agg, a, b, w, br, bc = _aggregate(n, a, b, w, br, bc)
+        unit = cells = False
         lv.agg = agg
         pending = lv
         if nc >= n:  # cannot coarsen (should not happen on a connected graph)
-            lv.agg = None
             levels.pop()
-            L = _laplacian(n, a, b, w, lv.d)
+            levels.append(_direct_level(n, *edges_lv))
             break
         n = nc
-    if perm is None:
-        perm = np.arange(int(rows.size))
+    _apply_renumbering(levels, holder)
+    perm = holder["perm"]
     inv_perm = np.empty_like(perm)
     inv_perm[perm] = np.arange(perm.size)
     h = Hierarchy(levels=levels, perm=perm, inv_perm=inv_perm, cycle=cycle, sweeps=sweeps,
-                  coarse_sweeps=coarse_sweeps)
+                  coarse_sweeps=coarse_sweeps, dmax=dmax)
+    fast = h.fast
+    for k, lv in enumerate(levels):
+        if isinstance(lv, _Smooth):
+            _finalize_smooth(lv, _size(levels[k + 1]) if lv.agg is not None else 0, fast, GAMMA)
+        elif isinstance(lv, _Eliminate):
+            lv.finalize()
+            lv.buf["bc"] = np.zeros(lv.n_next)
     if not isinstance(levels[0], _Smooth):
         n0 = int(rows.size)
         pa, pb = inv_perm[a0], inv_perm[b0]
-        ones = np.ones(pa.size)
-        h.A0 = _laplacian(n0, pa, pb, ones, np.bincount(pa, minlength=n0).astype(float)
-                          + np.bincount(pb, minlength=n0))
+        diag = np.arange(n0, dtype=pa.dtype)
+        deg = _degree_count(n0, pa, pb).astype(np.float64)
+        m = pa.size
+        h.A0 = _Csr.from_coo(n0, n0, np.concatenate([pa, pb, diag]),
+                             np.concatenate([pb, pa, diag]),
+                             np.concatenate([np.full(2 * m, -1.0), deg]))
     h.info = {
         "levels": len(levels),
         "sizes": [_size(lv) for lv in levels],
@@ -480,55 +1240,146 @@ def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
     return h
 
 
-def _renumber_next(lv, order, inv) -> None:
-    """The level after ``lv`` sorted its nodes (``new = old[order]``): follow suit."""
-    if isinstance(lv, _Smooth):
-        lv.agg = inv[lv.agg]
-    elif isinstance(lv, _Eliminate):
-        lv.keep = lv.keep[order]
+def _renumber_next(lv, order, holder: dict) -> None:
+    """The level after ``lv`` renumbered its nodes (``new = old[order]``): follow suit.
+
+    Recorded now, applied by :func:`_apply_renumbering` once the hierarchy is
+    complete (a chain of elimination levels would otherwise pass every
+    renumbering up the whole chain again).  ``lv = None``: the caller's order.
+    """
+    if lv is None:
+        holder["perm"] = holder["perm"][order]
+    else:
+        lv.out_perm = order if lv.out_perm is None else lv.out_perm[order]
+
+
+def _apply_renumbering(levels, holder: dict) -> None:
+    """Apply the recorded renumberings, coarsest first.
+
+    An elimination level keeps its kept nodes first, in the next level's
+    order, so a renumbering of its output renumbers its own input in turn,
+    which goes up to the level before (or, above level 0, into ``perm``).
+    """
+    for lv in reversed(levels):
+        order = getattr(lv, "out_perm", None)
+        if order is None:
+            continue
+        lv.out_perm = None
+        inv = np.empty_like(order)
+        inv[order] = np.arange(order.size, dtype=order.dtype)
+        if isinstance(lv, _Smooth):
+            lv.agg = inv[lv.agg]
+            if lv.m2 is not None:
+                lv.m2.remap_columns(inv)
+            continue
         lv.nbr = inv[lv.nbr]
+        own = np.concatenate([order, np.arange(lv.n_next, lv.n, dtype=order.dtype)])
+        _renumber_next(lv.prev, own, holder)
+
+
+#: Vector chunk of the fused FCG updates: a few such vectors fit in a core's L2 cache.
+FCG_CHUNK = 32768
 
 
 def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
-        callback=None, project: bool = True):
+        callback=None, project: bool = True, precond_ax=None, floor: float | None = None,
+        norm: float | None = None):
     """Flexible CG (Notay's FCG(1)) for a consistent singular SPD system.
 
-    ``project`` removes the mean of the residual each step: the system's null
-    space is the constants, and round-off must not push the residual there.
+    ``project`` keeps the residual free of the null space (the constants):
+    round-off must not push it there.  ``precond_ax(r, z, w)``, if given,
+    writes ``z = B r`` and ``w = A z`` in one go (:meth:`Hierarchy.apply_ax`),
+    replacing ``precond`` and the product ``A p``, which then follows the
+    recurrence of ``p``.  The vector updates of one step run chunk by chunk so
+    that each chunk is read from memory once (``p``, ``q`` and their inner
+    products; then ``x``, ``r`` and ``|r|``).  ``floor``, if given, also stops
+    the iteration once the relative residual is below ``floor |x| / |b|``:
+    with ``floor`` a fraction of ``eps (|L| |x|) / |x|`` that is where float64
+    stops resolving ``L x`` and more steps only move rounding noise.  ``norm``
+    replaces ``|b|`` as the scale of the relative residual.
     Returns ``(x, iterations, relative residual history)``.
     """
-    x = np.zeros_like(b) if x0 is None else x0.copy()
-    r = b - matvec(x) if x0 is not None else b.copy()
+    n = b.size
+    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
+    r = b - matvec(x) if x0 is not None else b.astype(np.float64, copy=True)
     if project:
-        r -= r.mean()
-    nb = float(np.linalg.norm(b))
+        r -= r.sum() / n
+    nb = math.sqrt(_dot(b, b)) if norm is None else float(norm)
     if nb == 0.0:
         return x, 0, [0.0]
-    hist = [float(np.linalg.norm(r)) / nb]
+    hist = [math.sqrt(_dot(r, r)) / nb]
     if hist[0] < tol:
         return x, 0, hist
-    p_prev = q_prev = None
-    pq_prev = 1.0
+    z = np.empty(n)
+    w = np.empty(n)
+    p = np.empty(n)
+    q = np.empty(n)
+    tmp = np.empty(min(n, FCG_CHUNK))
+    chunks = [slice(i, min(i + FCG_CHUNK, n)) for i in range(0, n, FCG_CHUNK)]
+    pq_prev = 0.0
+    alpha_prev = 0.0    # x += alpha_prev p is folded into the next pass over p
     it = 0
     for it in range(1, maxiter + 1):
-        z = precond(r)
-        if p_prev is not None:
-            p = z - (float(z @ q_prev) / pq_prev) * p_prev
+        if precond_ax is not None:
+            precond_ax(r, z, w)
         else:
-            p = z
-        q = matvec(p)
-        pq = float(p @ q)
+            z[:] = precond(r)
+        beta = _dot(z, q) / pq_prev if pq_prev > 0.0 else 0.0
+        if alpha_prev and (precond_ax is None or beta == 0.0):
+            x += alpha_prev * p
+            alpha_prev = 0.0
+        if precond_ax is None:
+            if beta == 0.0:
+                p[:] = z
+            else:
+                p *= -beta
+                p += z
+            q = matvec(p)
+        elif beta == 0.0:
+            p, z = z, p
+            q, w = w, q
+        pq = pr = sq = xx = 0.0
+        for c in chunks:
+            pc, qc = p[c], q[c]
+            if precond_ax is not None and beta != 0.0:
+                if alpha_prev:
+                    t = tmp[:c.stop - c.start]
+                    np.multiply(pc, alpha_prev, out=t)
+                    xc = x[c]
+                    xc += t
+                    if floor is not None:
+                        xx += _dot(xc, xc)
+                pc *= -beta
+                pc += z[c]
+                qc *= -beta
+                qc += w[c]
+            pq += _dot(pc, qc)
+            pr += _dot(pc, r[c])
+            sq += float(qc.sum())
+        alpha_prev = 0.0
         if not pq > 0.0:
             break
-        alpha = float(p @ r) / pq
-        x += alpha * p
-        r -= alpha * q
-        if project:
-            r -= r.mean()
-        hist.append(float(np.linalg.norm(r)) / nb)
+        alpha = pr / pq
+        # r -= alpha (q - mean q): the projection of the update keeps r mean-free
+        shift = alpha * sq / n if project else 0.0
+        rr = 0.0
+        for c in chunks:
+            t = tmp[:c.stop - c.start]
+            rc = r[c]
+            np.multiply(q[c], alpha, out=t)
+            rc -= t
+            if shift:
+                rc += shift
+            rr += _dot(rc, rc)
+        alpha_prev = alpha
+        hist.append(math.sqrt(max(rr, 0.0)) / nb)
         if callback is not None:
             callback(it, hist[-1])
         if hist[-1] < tol:
             break
-        p_prev, q_prev, pq_prev = p, q, pq
+        if floor is not None and xx > 0.0 and hist[-1] < floor * math.sqrt(xx) / nb:
+            break
+        pq_prev = pq
+    if alpha_prev:
+        x += alpha_prev * p
     return x, it, hist

@@ -111,8 +111,15 @@ class OccupancyGrid:
         return float(self.free.mean())
 
     @cached_property
+    def graph(self):
+        """The 4-connected graph of the free cells (a ``laplacian.GridGraph``)."""
+        from .laplacian import grid_graph
+
+        return grid_graph(self.free)
+
+    @cached_property
     def _regions(self) -> tuple[np.ndarray, int]:
-        labels, count = label_regions(self.free)
+        labels, count = label_regions(self.free, self.graph)
         labels.setflags(write=False)
         return labels, int(count)
 
@@ -235,37 +242,30 @@ class Frame:
         return np.asarray(length, dtype=np.float64) / self.cell_size
 
 
-def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
+def label_regions(free: np.ndarray, graph=None) -> tuple[np.ndarray, int]:
     """4-connected components of the ``True`` cells: ``int32`` labels 1..n, 0 elsewhere.
 
     Labels are numbered in row-major order of each region's first cell (as
     ``scipy.ndimage.label`` numbers them); computed with
-    ``scipy.sparse.csgraph``, which the solvers load anyway.
+    ``scipy.sparse.csgraph`` on the free-cell graph (``graph``, if the caller
+    already has it), which the solver then reuses.
     """
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import connected_components
+    from .laplacian import grid_graph
 
     free = np.asarray(free, dtype=bool)
-    flat = np.flatnonzero(free)
-    n = flat.size
     labels = np.zeros(free.shape, dtype=np.int32)
+    g = graph if graph is not None else grid_graph(free)
+    n = g.n
     if n == 0:
         return labels, 0
-    index = np.full(free.shape, -1, dtype=np.int32)
-    index.ravel()[flat] = np.arange(n, dtype=np.int32)
-    hz = free[:, :-1] & free[:, 1:]
-    vt = free[:-1, :] & free[1:, :]
-    a = np.concatenate([index[:, :-1][hz], index[:-1, :][vt]])
-    b = np.concatenate([index[:, 1:][hz], index[1:, :][vt]])
-    g = sp.csr_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n))
-    count, comp = connected_components(g, directed=False)
+    count, comp = g.components()
     # renumber by first appearance in row-major order: the last write of a reversed
     # assignment wins, so each component keeps its smallest index
     first = np.empty(count, dtype=np.int64)
     first[comp[::-1]] = np.arange(n - 1, -1, -1)
     rank = np.empty(count, dtype=np.int32)
     rank[np.argsort(first, kind="stable")] = np.arange(1, count + 1, dtype=np.int32)
-    labels.ravel()[flat] = rank[comp]
+    labels[g.rows, g.cols] = rank[comp]
     return labels, int(count)
 
 

@@ -52,6 +52,32 @@ class GridGraph:
         """An ``H x W`` array -> its node values."""
         return field[self.rows, self.cols]
 
+    def subgraph(self, keep: np.ndarray) -> GridGraph:
+        """The graph of the nodes where ``keep`` is True (a union of whole components)."""
+        keep = np.asarray(keep, dtype=bool)
+        if keep.all():
+            return self
+        new = np.cumsum(keep, dtype=np.int64) - 1
+        rows, cols = self.rows[keep], self.cols[keep]
+        mask = np.zeros_like(self.mask)
+        mask[rows, cols] = True
+        index = np.full(self.mask.shape, -1, dtype=self.index.dtype)
+        index[rows, cols] = np.arange(rows.size, dtype=self.index.dtype)
+        e = self.edges[keep[self.edges[:, 0]] & keep[self.edges[:, 1]]]
+        return GridGraph(mask=mask, index=index, rows=rows, cols=cols,
+                         edges=new[e].astype(self.edges.dtype))
+
+    def components(self) -> tuple[int, np.ndarray]:
+        """Connected components: ``(count, label of each node)`` (labels 0..count-1)."""
+        import scipy.sparse as sp
+        from scipy.sparse.csgraph import connected_components
+
+        n = self.n
+        e = self.edges
+        g = sp.csr_matrix((np.ones(e.shape[0], dtype=np.int8), (e[:, 0], e[:, 1])),
+                          shape=(n, n))
+        return connected_components(g, directed=False)
+
 
 def grid_graph(mask: np.ndarray) -> GridGraph:
     """Build the 4-connected graph of the ``True`` cells of ``mask``."""

@@ -28,7 +28,6 @@ import numpy as np
 
 from ..errors import ModelError
 from .grid import Frame, OccupancyGrid
-from .laplacian import grid_graph
 from .problem import Endpoint, Problem, Robot, SolverOptions, check_balance
 
 __all__ = ["Potential", "solve_potential", "emission", "CONSTANT_RULE", "estimate_solve_bytes"]
@@ -171,8 +170,7 @@ def solve_potential(problem: Problem, *, solver: SolverOptions | None = None,
 
     infos: list = []
     for lab, sinks in sorted(by_region.items()):
-        mask = labels == lab
-        g = grid_graph(mask)
+        g = grid.graph.subgraph(grid.graph.gather(labels) == lab)
         fr = g.gather(f)
         strongest = min(sinks, key=lambda s: s.rate).cell
         x, info = solve_system(g.rows, g.cols, g.edges, fr, opts, grid_shape=grid.shape,

@@ -194,34 +194,61 @@ class DescentField:
         if self._shortest is None:
             h, w = self.shape
             down = self._downhill()                                  # Property 4: φ falls
-            src, dst, wt = [], [], []
-            for k, (dr, dc) in enumerate(MOVES):
-                p = np.flatnonzero(down[k])
-                src.append(p)
-                dst.append(p + (dr * w + dc))
-                wt.append(np.full(p.size, STEP_LEN[k]))
-            # edges N -> P (uphill) so that one search from the sinks gives every cell
-            graph = sp.csr_matrix((np.concatenate(wt), (np.concatenate(dst),
-                                                        np.concatenate(src))),
-                                  shape=(h * w, h * w))
+            offsets = MOVES[:, 0] * w + MOVES[:, 1]
+            graph = self._uphill_graph(down, offsets)
             sinks = np.flatnonzero(self.sink.ravel())
             dist = dijkstra(graph, directed=True, indices=sinks, min_only=True)
-            dp = np.pad(dist.reshape(h, w), 1, constant_values=np.inf)
-            best = np.full((h, w), np.inf)
-            succ2 = np.full((h, w), -1, dtype=np.int64)
-            flat = np.arange(h * w, dtype=np.int64).reshape(h, w)
-            for k, (dr, dc) in enumerate(MOVES):
-                cand = np.where(down[k], dp[1 + dr:1 + dr + h, 1 + dc:1 + dc + w] + STEP_LEN[k],
-                                np.inf)
+            cells = np.flatnonzero(self.solved.ravel())
+            best = np.full(cells.size, np.inf)
+            arg = np.full(cells.size, -1, dtype=np.int64)
+            downf = down.reshape(8, -1)
+            for k in range(8):
+                ok = downf[k, cells]
+                nb = np.where(ok, cells + offsets[k], 0)
+                cand = np.where(ok, dist[nb] + STEP_LEN[k], np.inf)
                 better = cand < best
-                best = np.where(better, cand, best)
-                succ2 = np.where(better, flat + (dr * w + dc), succ2)
-            succ = succ2.ravel()
-            succ[~np.isfinite(best.ravel())] = -1
+                best[better] = cand[better]
+                arg[better] = k
+            succ = np.full(h * w, -1, dtype=np.int64)
+            good = np.isfinite(best)
+            succ[cells[good]] = cells[good] + offsets[arg[good]]
             succ[sinks] = -1
             self._shortest = succ
             self.descent_length = dist
         return self._shortest
+
+    def _uphill_graph(self, down: np.ndarray, offsets: np.ndarray) -> sp.csr_matrix:
+        """CSR of the edges ``N -> P`` for every downhill move ``P -> N``, built without a sort.
+
+        Row ``N`` lists, direction by direction, the cells ``P = N - offset_k``
+        whose move ``k`` falls onto ``N``; one search from the sinks over these
+        edges is the dynamic programme of Theorem 2.
+        """
+        h, w = self.shape
+        n = h * w
+        arrive = np.zeros((8, h, w), dtype=bool)     # arrive[k][N] = down[k][N - offset_k]
+        for k, (dr, dc) in enumerate(MOVES):
+            rs = slice(max(dr, 0), h + min(dr, 0))
+            cs = slice(max(dc, 0), w + min(dc, 0))
+            rd = slice(max(-dr, 0), h + min(-dr, 0))
+            cd = slice(max(-dc, 0), w + min(-dc, 0))
+            arrive[k][rs, cs] = down[k][rd, cd]
+        arrive = arrive.reshape(8, n)
+        counts = arrive.sum(axis=0, dtype=np.int64)
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=indptr[1:])
+        nnz = int(indptr[-1])
+        index_type = np.int32 if n < 2**31 - 1 and nnz < 2**31 - 1 else np.int64
+        indices = np.empty(nnz, dtype=index_type)
+        data = np.empty(nnz, dtype=np.float64)
+        pos = indptr[:-1].copy()
+        for k in range(8):
+            rows = np.flatnonzero(arrive[k])
+            at = pos[rows]
+            indices[at] = rows - offsets[k]
+            data[at] = STEP_LEN[k]
+            pos[rows] += 1
+        return sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(n, n))
 
     def _downhill(self) -> np.ndarray:
         """``(8, H, W)``: the move is allowed (no corner cutting) and φ falls by more than noise."""

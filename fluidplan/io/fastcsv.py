@@ -16,6 +16,8 @@ __all__ = ["fixed_column", "text_column", "join_columns", "MAX_ABS"]
 #: Values are formatted exactly up to this magnitude (int64 fixed point).
 MAX_ABS = 1e15
 _NAN = np.frombuffer(b"nan", dtype=np.uint8)
+_TENS = (np.arange(100) // 10 + 48).astype(np.uint8)
+_ONES = (np.arange(100) % 10 + 48).astype(np.uint8)
 
 
 def fixed_column(values, decimals: int) -> np.ndarray:
@@ -23,22 +25,33 @@ def fixed_column(values, decimals: int) -> np.ndarray:
 
     Unused cells hold 0 and are dropped by :func:`join_columns`.  Trailing
     zeros are kept (fixed width per value), so the same value always prints the
-    same way -- outputs are byte-identical across runs.
+    same way -- outputs are byte-identical across runs.  Rounding is of
+    ``value * 10**decimals`` in float64, so in rare near-halfway cases the last
+    digit may differ by one from Python's correctly rounded ``format``.
     """
     v = np.asarray(values, dtype=np.float64)
     n = v.size
     bad = ~np.isfinite(v) | (np.abs(v) >= MAX_ABS / 10.0 ** decimals)
     scale = 10 ** decimals
-    a = np.rint(np.abs(np.where(bad, 0.0, v)) * scale).astype(np.int64)
+    a = np.rint(np.abs(np.where(bad, 0.0, v)) * scale)
+    # int32 division is about twice as fast as int64; use it when the values fit
+    a = a.astype(np.int32 if a.size and a.max() < 2**31 - 1 else np.int64)
     neg = (v < 0) & (a > 0) & ~bad
-    ip = a // scale
-    fp = a % scale
+    ip, fp = np.divmod(a, scale)
     nint = max(1, int(np.floor(np.log10(max(int(ip.max(initial=0)), 1)))) + 1)
     width = 1 + nint + (1 + decimals if decimals else 0)
-    # built transposed, so every digit position is one contiguous write
+    # built transposed, so every digit position is one contiguous write; digits come
+    # two at a time from a 100-entry table, halving the divisions
     out = np.zeros((width, n), dtype=np.uint8)
     pos = width - 1
-    for _ in range(decimals):
+    k = decimals
+    while k >= 2:
+        fp, two = np.divmod(fp, 100)
+        out[pos] = _ONES[two]
+        out[pos - 1] = _TENS[two]
+        pos -= 2
+        k -= 2
+    if k:
         fp, dig = np.divmod(fp, 10)
         out[pos] = dig + 48
         pos -= 1

@@ -7,6 +7,7 @@ No wall-clock limits here: the benches measure time, the tests only check shape.
 from __future__ import annotations
 
 import importlib.abc
+import importlib.util
 import json
 import math
 import sys
@@ -19,6 +20,8 @@ from fluidplan.bench import peers, quality
 from fluidplan.core import generate
 
 BUNDLED = Path(__file__).resolve().parents[1] / "benchmarks" / "movingai"
+HAVE_PYAMG = importlib.util.find_spec("pyamg") is not None
+HAVE_SKFMM = importlib.util.find_spec("skfmm") is not None
 
 
 def _json(res):
@@ -78,7 +81,10 @@ def test_scale_quick_reports_every_method(cli):
     assert fp["converged"] and fp["iterations"] > 0 and fp["residual"] < 1e-9
     assert fp["process_seconds"] > 0
     rs = next(r for r in doc["rows"] if r["method"] == "pyamg RS+CG")
-    assert rs["converged"] and rs["residual"] <= max(1e-10, rs["residual_floor"])
+    if HAVE_PYAMG:
+        assert rs["converged"] and rs["residual"] <= max(1e-10, rs["residual_floor"])
+    else:                                           # `make test` does not install the peers
+        assert "not installed" in rs["skipped"]
 
 
 def test_quality_quick_on_the_bundled_maps(cli):
@@ -90,6 +96,9 @@ def test_quality_quick_on_the_bundled_maps(cli):
     dij = [r for r in rows if r["method"] == "octile dijkstra"]
     assert dij and all(r["matches_published"] for r in dij)
     for r in rows:
+        if r["method"] == "scikit-fmm descent" and not HAVE_SKFMM:
+            assert "not installed" in r["skipped"]
+            continue
         assert r["success"], r                      # tiny maps: everything reaches
         assert r["length"] > 0 and r["clearance"] >= 0 and r["turning"] >= 0
     assert any(t["name"].startswith("MovingAI") for t in doc["targets"])

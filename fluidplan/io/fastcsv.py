@@ -35,11 +35,12 @@ def fixed_column(values, decimals: int) -> np.ndarray:
     scale = 10 ** decimals
     a = np.rint(np.abs(np.where(bad, 0.0, v)) * scale)
     # int32 division is about twice as fast as int64; use it when the values fit
-    a = a.astype(np.int32 if a.size and a.max() < 2**31 - 1 else np.int64)
+    small = scale < 2**31 - 1 and (a.size == 0 or a.max() < 2**31 - 1)
+    a = a.astype(np.int32 if small else np.int64)
     neg = (v < 0) & (a > 0) & ~bad
     ip, fp = np.divmod(a, scale)
     nint = max(1, int(np.floor(np.log10(max(int(ip.max(initial=0)), 1)))) + 1)
-    width = 1 + nint + (1 + decimals if decimals else 0)
+    width = max(3, 1 + nint + (1 + decimals if decimals else 0))    # room for "nan"
     # built transposed, so every digit position is one contiguous write; digits come
     # two at a time from a 100-entry table, halving the divisions
     out = np.zeros((width, n), dtype=np.uint8)

@@ -30,7 +30,7 @@ $(VENV)/.installed-bench: pyproject.toml $(VENV)/.installed
 	@touch $@
 
 test: $(VENV)/.installed
-	$(PY) -m pytest -q -m "not slow"
+	HYPOTHESIS_PROFILE=ci $(PY) -m pytest -q -m "not slow"
 
 test-all: $(VENV)/.installed
 	$(PY) -m pytest -q

@@ -7,9 +7,17 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import settings
 from PIL import Image
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+# `make test` (and so CI) runs the property tests derandomized: the same examples
+# every run, so a red CI always reproduces.  `make test-all` and a bare pytest
+# explore fresh random examples (and keep failures in .hypothesis/).
+settings.register_profile("ci", derandomize=True, print_blob=True)
+settings.register_profile("explore", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "explore"))
 
 
 @dataclass

@@ -197,21 +197,11 @@ class DescentField:
             offsets = MOVES[:, 0] * w + MOVES[:, 1]
             graph = self._uphill_graph(down, offsets)
             sinks = np.flatnonzero(self.sink.ravel())
-            dist = dijkstra(graph, directed=True, indices=sinks, min_only=True)
-            cells = np.flatnonzero(self.solved.ravel())
-            best = np.full(cells.size, np.inf)
-            arg = np.full(cells.size, -1, dtype=np.int64)
-            downf = down.reshape(8, -1)
-            for k in range(8):
-                ok = downf[k, cells]
-                nb = np.where(ok, cells + offsets[k], 0)
-                cand = np.where(ok, dist[nb] + STEP_LEN[k], np.inf)
-                better = cand < best
-                best[better] = cand[better]
-                arg[better] = k
-            succ = np.full(h * w, -1, dtype=np.int64)
-            good = np.isfinite(best)
-            succ[cells[good]] = cells[good] + offsets[arg[good]]
+            # the search tree from the sinks over the uphill edges is the DP's argmin:
+            # a cell's predecessor in it is its next cell on the shortest descent
+            dist, pred, _ = dijkstra(graph, directed=True, indices=sinks, min_only=True,
+                                     return_predecessors=True)
+            succ = np.where(pred >= 0, pred, -1).astype(np.int64, copy=False)
             succ[sinks] = -1
             self._shortest = succ
             self.descent_length = dist
@@ -233,21 +223,17 @@ class DescentField:
             rd = slice(max(-dr, 0), h + min(-dr, 0))
             cd = slice(max(-dc, 0), w + min(-dc, 0))
             arrive[k][rs, cs] = down[k][rd, cd]
-        arrive = arrive.reshape(8, n)
-        counts = arrive.sum(axis=0, dtype=np.int64)
+        # row-major (cell, direction) order is CSR order: one mask gathers every row
+        arrive_t = np.ascontiguousarray(arrive.reshape(8, n).T)          # (n, 8)
+        counts = arrive_t.sum(axis=1, dtype=np.int64)
         indptr = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
         index_type = np.int32 if n < 2**31 - 1 and nnz < 2**31 - 1 else np.int64
-        indices = np.empty(nnz, dtype=index_type)
-        data = np.empty(nnz, dtype=np.float64)
-        pos = indptr[:-1].copy()
-        for k in range(8):
-            rows = np.flatnonzero(arrive[k])
-            at = pos[rows]
-            indices[at] = rows - offsets[k]
-            data[at] = STEP_LEN[k]
-            pos[rows] += 1
+        hit = np.flatnonzero(arrive_t)
+        cell, k = hit >> 3, hit & 7
+        indices = (cell - offsets[k]).astype(index_type, copy=False)
+        data = STEP_LEN[k]
         return sp.csr_matrix((data, indices, indptr.astype(index_type)), shape=(n, n))
 
     def _downhill(self) -> np.ndarray:

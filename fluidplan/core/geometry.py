@@ -174,10 +174,12 @@ def _valid_chunk(obs, x0, y0, x1, y1, lmax):
     """
     f = obs.features
     fh, fw = f.shape
-    blocked = f[_feature_index(y0 + 1.0, fh), _feature_index(x0 + 1.0, fw)]
-    blocked |= f[_feature_index(y1 + 1.0, fh), _feature_index(x1 + 1.0, fw)]
+    flat = f.ravel()
+    blocked = flat[_feature_index(y0 + 1.0, fh) * fw + _feature_index(x0 + 1.0, fw)]
+    blocked |= flat[_feature_index(y1 + 1.0, fh) * fw + _feature_index(x1 + 1.0, fw)]
     if lmax > 0:
-        j = np.arange(lmax)[None, :]
+        jh = np.arange(lmax, dtype=np.float64) + 0.5
+        j2 = 2 * np.arange(lmax, dtype=np.int64)
         dx, dy = x1 - x0, y1 - y0
         for d, p0, p1, q0, dq, along_x in ((dx, x0, x1, y0, dy, True),
                                            (dy, y0, y1, x0, dx, False)):
@@ -185,17 +187,25 @@ def _valid_chunk(obs, x0, y0, x1, y1, lmax):
             n = np.abs(c1 - c0)
             if not n.any():
                 continue
-            lines = np.minimum(c0, c1)[:, None] + j + 0.5
-            use = j < n[:, None]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (lines - p0[:, None]) / d[:, None]
-            t = np.where(use, t, 0.0)
-            q = q0[:, None] + t * dq[:, None]
-            line_idx = np.clip(2 * (lines + 1.5), 0, (fw if along_x else fh) - 1).astype(
-                np.int64)
-            other = _feature_index(q + 1.0, fh if along_x else fw)
-            hit = f[other, line_idx] if along_x else f[line_idx, other]
-            blocked |= (hit & use).any(axis=1)
+            lo = np.minimum(c0, c1)
+            # the k-th crossing is of the line lo + k + ½; there the other coordinate is
+            # q = q0 + (line - p0) · dq/d, shifted by 1.5 into padded feature units
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                slope = np.where(n > 0, dq / d, 0.0)
+            v = (lo - p0)[:, None] + jh
+            v *= slope[:, None]
+            v += (q0 + 1.5)[:, None]
+            # feature index of v: 2k on (within EPS of) the boundary k, else 2⌊v⌋ + 1
+            other = np.floor(v + EPS)
+            other += np.floor(v - EPS)
+            nq = fh if along_x else fw
+            other = np.clip(other + 1.0, 0, nq - 1).astype(np.int64)
+            line_idx = np.clip((2 * lo + 4).astype(np.int64)[:, None] + j2, 0,
+                               (fw if along_x else fh) - 1)
+            idx = other * fw + line_idx if along_x else line_idx * fw + other
+            hit = flat[idx]
+            hit &= j2 < 2 * n[:, None]
+            blocked |= hit.any(axis=1)
     return ~blocked
 
 

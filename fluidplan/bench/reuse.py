@@ -39,6 +39,8 @@ __all__ = ["run", "KS", "PROCESS_KS"]
 
 KS = (1, 10, 100, 1000, 10000, 100000)
 PROCESS_KS = (1000, 10000)
+#: Runs of the plan command (best taken) at K <= 1000; larger K run once.
+PROCESS_REPEAT = 3
 QUICK_KS = (1, 10)
 QUICK_PROCESS_KS = (10,)
 ASTAR_BUDGET = 20.0
@@ -91,8 +93,13 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
 
     # one Dijkstra from the goal, then K extractions
     w = free.shape[1]
-    (dist, pred, t_build, t_run), t_dij, _ = measure(lambda: peers.dijkstra_from(free, goal),
-                                                     memory=False)
+    # best of 3, like the plan command below: one disturbed run must not decide the ratio
+    best_dij = None
+    for _ in range(3):
+        res = peers.dijkstra_from(free, goal)
+        if best_dij is None or res[2] + res[3] < best_dij[2] + best_dij[3]:
+            best_dij = res
+    dist, pred, t_build, t_run = best_dij
     for row in rows:
         k = row["K"]
         flat = s_rows[:k] * w + s_cols[:k]
@@ -153,8 +160,14 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
             body = np.column_stack([s_cols[:k], s_rows[:k]])
             np.savetxt(csv, body, fmt="%d", delimiter=",", header="x,y", comments="")
             out = tmp / f"out{k}"
-            pr = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
-                                                str(csv), "-o", str(out), "-q"])
+            runs = PROCESS_REPEAT if k <= 1000 else 1
+            pr = None
+            for _ in range(runs):
+                shutil.rmtree(out, ignore_errors=True)
+                r = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
+                                                   str(csv), "-o", str(out), "-q"])
+                if pr is None or (r.code == 0 and r.seconds < pr.seconds):
+                    pr = r
             size_mb = ((out / "paths.csv").stat().st_size / 2**20
                        if (out / "paths.csv").exists() else None)
             prows.append({"K": k, "seconds": pr.seconds, "exit": pr.code,
@@ -234,11 +247,13 @@ def _section(rows, prows, family, size, n_free, default, solve_proc, t_build, t_
     t2 = Table("The whole command: `fluidplan plan --reuse x.npz --starts starts.csv -o OUT`",
                pcols, prows, [
                    "Wall time of the subprocess: start-up, loading the potential, reading "
-                   "the CSV, tracing, writing paths.csv and summary.csv.",
+                   "the CSV, tracing, writing paths.csv and summary.csv; best of "
+                   f"{PROCESS_REPEAT} runs up to 1,000 starts, one run above.",
                    f"The potential was written by `fluidplan solve` once ({solve_proc:.2f} s, "
                    "whole process), not counted here: that is the reuse.",
                    "÷ dijkstra = plan --reuse wall time / one scipy Dijkstra from the goal "
-                   "on the 8-connected graph (graph build + run), measured in the same run.",
+                   "on the 8-connected graph (graph build + run, best of 3), measured in "
+                   "the same run.",
                    *_csv_note(prows)])
     targets = []
     at1000 = [p for p in prows if p["K"] == 1000]

@@ -122,9 +122,9 @@ def _baseline_rss(tmp: Path) -> float:
     return pr.max_rss_mb or 0.0
 
 
-def _peer(fn, repeat: int) -> dict:
+def _peer(fn, repeat: int, budget: float = 2.0) -> dict:
     try:
-        res, secs, peak = measure(fn, repeat=repeat, budget=2.0)
+        res, secs, peak = measure(fn, repeat=repeat, budget=budget)
     except peers.PeerMissing as exc:
         return {"skipped": str(exc), "converged": None}
     except MemoryError:
@@ -194,7 +194,10 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
     save_png(png, free)
     base = {"family": fam, "size": size, "free_cells": n}
     out = []
-    repeat = 3 if size <= 512 and not quick else 1
+    # best of 3 (for fluidplan and its peers alike) up to 2048², where the issues' speed
+    # targets are set: one disturbed run on a shared machine must not decide a verdict
+    repeat = 3 if size <= 2048 and not quick else 1
+    budget = 60.0 if size <= 2048 else 2.0
 
     def add(method, kind, row):
         row = {**base, "method": method, "kind": kind, **row}
@@ -226,10 +229,10 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
             add(label, "direct", _peer(lambda: peers.direct_solve(A, b, TOL), 1))
         else:
             add(label, "pyamg", _peer(lambda kind=kind: peers.pyamg_solve(
-                A, b, kind, TOL, PYAMG_MAXITER), repeat))
+                A, b, kind, TOL, PYAMG_MAXITER), repeat if kind == "rs" else 1, budget))
     if need:
         del g, A, b
-    add("scipy dijkstra", "dijkstra", _peer(lambda: _dijkstra(free, goal), repeat))
+    add("scipy dijkstra", "dijkstra", _peer(lambda: _dijkstra(free, goal), repeat, budget))
     return out
 
 
@@ -302,7 +305,8 @@ def _section(rows, sizes, families, quick) -> Section:
     t_main = Table("Solve time: the whole `fluidplan solve` process against in-process peers",
                    cols, main, [
                        "'fluidplan solve s' is the wall time of the whole command (start-up, "
-                       "PNG read, solve, npz write), best of 3 at ≤512², one run above; "
+                       "PNG read, solve, npz write), best of 3 up to 2048² (pyamg RS and dijkstra "
+                       "likewise; SA and direct one run), one run above; "
                        "'(solver s)' is the solve alone as the command reports it.",
                        "pyamg: setup + projected PCG to relative residual 1e-10 (or the "
                        "float64 rounding floor), in-process, matrix assembly not counted. "

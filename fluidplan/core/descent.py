@@ -470,21 +470,29 @@ def _velocity(field: DescentField) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _interp(field: DescentField, arr: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation of a cell-centre field over solved cells only."""
+    """Bilinear interpolation of a cell-centre field over solved cells only.
+
+    Corners off the solved cells get no weight; NaN where no corner is solved.
+    """
     h, w = field.shape
-    x0 = np.floor(x).astype(np.int64)
-    y0 = np.floor(y).astype(np.int64)
-    fx, fy = x - x0, y - y0
+    wp = w + 2
+    # one ring of unsolved cells around the map, so every corner index is in bounds
+    val = np.zeros((h + 2, wp))
+    val[1:-1, 1:-1] = np.where(field.solved, arr, 0.0)
+    wgt = np.zeros((h + 2, wp))
+    wgt[1:-1, 1:-1] = field.solved
+    val, wgt = val.ravel(), wgt.ravel()
+    x0 = np.clip(np.floor(x), -1, w - 1)
+    y0 = np.clip(np.floor(y), -1, h - 1)
+    fx, fy = np.clip(x - x0, 0.0, 1.0), np.clip(y - y0, 0.0, 1.0)
+    base = ((y0 + 1) * wp + (x0 + 1)).astype(np.int64)
     acc = np.zeros(x.size)
     wsum = np.zeros(x.size)
-    for dy, dx, wt in ((0, 0, (1 - fx) * (1 - fy)), (0, 1, fx * (1 - fy)),
-                       (1, 0, (1 - fx) * fy), (1, 1, fx * fy)):
-        rr = np.clip(y0 + dy, 0, h - 1)
-        cc = np.clip(x0 + dx, 0, w - 1)
-        ok = field.solved[rr, cc] & (y0 + dy >= 0) & (y0 + dy < h) & (x0 + dx >= 0) & (
-            x0 + dx < w)
-        wt = np.where(ok, wt, 0.0)
-        acc += wt * np.where(ok, arr[rr, cc], 0.0)
+    for off, wt in ((0, (1 - fx) * (1 - fy)), (1, fx * (1 - fy)),
+                    (wp, (1 - fx) * fy), (wp + 1, fx * fy)):
+        at = base + off
+        wt *= wgt[at]
+        acc += wt * val[at]
         wsum += wt
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(wsum > 1e-12, acc / wsum, np.nan)
@@ -680,8 +688,9 @@ def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
         return x, y
     seg = np.hypot(np.diff(x), np.diff(y))
     n = np.maximum(np.ceil(seg / spacing - 1e-9).astype(np.int64), 1)
-    t = np.concatenate([np.arange(m) / m for m in n]) if n.size else np.zeros(0)
     base = np.repeat(np.arange(seg.size), n)
+    first = np.cumsum(n) - n                      # index of each segment's first point
+    t = (np.arange(base.size) - first[base]) / n[base]
     ox = x[base] + t * (x[base + 1] - x[base])
     oy = y[base] + t * (y[base + 1] - y[base])
     return np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]])

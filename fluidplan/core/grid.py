@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InputError, MapError
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED",
-           "label_regions"]
+           "label_regions", "is_union_of_regions"]
 
 FREE = np.uint8(0)
 OCCUPIED = np.uint8(1)
@@ -119,7 +119,7 @@ class OccupancyGrid:
 
     @cached_property
     def _regions(self) -> tuple[np.ndarray, int]:
-        labels, count = label_regions(self.free, self.graph)
+        labels, count = label_regions(self.free)
         labels.setflags(write=False)
         return labels, int(count)
 
@@ -242,31 +242,67 @@ class Frame:
         return np.asarray(length, dtype=np.float64) / self.cell_size
 
 
-def label_regions(free: np.ndarray, graph=None) -> tuple[np.ndarray, int]:
+def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
     """4-connected components of the ``True`` cells: ``int32`` labels 1..n, 0 elsewhere.
 
     Labels are numbered in row-major order of each region's first cell (as
-    ``scipy.ndimage.label`` numbers them); computed with
-    ``scipy.sparse.csgraph`` on the free-cell graph (``graph``, if the caller
-    already has it), which the solver then reuses.
+    ``scipy.ndimage.label`` numbers them).  The cells are first merged into
+    horizontal runs; the runs, joined where they touch vertically, form a
+    graph a few times smaller than the cells' whose components
+    ``scipy.sparse.csgraph`` finds.
     """
-    from .laplacian import grid_graph
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
 
     free = np.asarray(free, dtype=bool)
-    labels = np.zeros(free.shape, dtype=np.int32)
-    g = graph if graph is not None else grid_graph(free)
-    n = g.n
-    if n == 0:
+    h, w = free.shape
+    labels = np.zeros((h, w), dtype=np.int32)
+    f = free.ravel()
+    if not f.any():
         return labels, 0
-    count, comp = g.components()
-    # renumber by first appearance in row-major order: the last write of a reversed
-    # assignment wins, so each component keeps its smallest index
+    starts = f.copy()
+    starts[1:] &= ~f[:-1]
+    starts[::w] = f[::w]                              # a row's first cell starts a run
+    run = np.cumsum(starts, dtype=np.int64) - 1       # run index of every free cell
+    nruns = int(run[-1]) + 1
+    both = f[:-w] & f[w:]                             # a cell and the one below are free
+    up, down = run[:-w][both], run[w:][both]
+    if up.size:
+        # along a shared stretch the pair repeats: keep only where it changes
+        keep = np.ones(up.size, dtype=bool)
+        keep[1:] = (up[1:] != up[:-1]) | (down[1:] != down[:-1])
+        up, down = up[keep], down[keep]
+    idx = np.int32 if nruns < 2**31 - 1 else np.int64
+    g = csr_matrix((np.ones(up.size, dtype=np.int8), (up.astype(idx), down.astype(idx))),
+                   shape=(nruns, nruns))
+    count, comp = connected_components(g, directed=False)
+    # renumber by first appearance: runs are already in row-major order of their first
+    # cell, so a component's first run is its first cell; the last write of a reversed
+    # assignment wins, so each component keeps its smallest run index
     first = np.empty(count, dtype=np.int64)
-    first[comp[::-1]] = np.arange(n - 1, -1, -1)
+    first[comp[::-1]] = np.arange(nruns - 1, -1, -1)
     rank = np.empty(count, dtype=np.int32)
     rank[np.argsort(first, kind="stable")] = np.arange(1, count + 1, dtype=np.int32)
-    labels[g.rows, g.cols] = rank[comp]
+    labels.ravel()[f] = rank[comp[run[f]]]
     return labels, int(count)
+
+
+def is_union_of_regions(mask: np.ndarray, free: np.ndarray, seeds) -> bool:
+    """True if ``mask`` is exactly the free regions that hold one of ``seeds``.
+
+    ``mask`` must lie inside ``free``.  It is a union of whole 4-connected free
+    regions when no free cell outside it touches a cell inside it; each of its
+    own components must then hold a seed ``(row, col)``.  This is how a saved
+    potential is checked on load.
+    """
+    mask = np.asarray(mask, dtype=bool)
+    outside = np.asarray(free, dtype=bool) & ~mask
+    if ((mask[:, :-1] & outside[:, 1:]).any() or (mask[:, 1:] & outside[:, :-1]).any()
+            or (mask[:-1, :] & outside[1:, :]).any() or (mask[1:, :] & outside[:-1, :]).any()):
+        return False
+    labels, count = label_regions(mask)
+    held = {int(labels[r, c]) for r, c in seeds} - {0}
+    return len(held) == count
 
 
 def nearest_cell(col: float, row: float) -> tuple[int, int]:

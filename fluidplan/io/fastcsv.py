@@ -9,9 +9,13 @@ locale-free ASCII: ``-12.3400`` style, ``nan`` for missing values.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
-__all__ = ["fixed_column", "text_column", "join_columns", "MAX_ABS"]
+__all__ = ["fixed_column", "fixed_columns", "text_column", "join_columns", "MAX_ABS",
+           "workers"]
 
 #: Values are formatted exactly up to this magnitude (int64 fixed point).
 MAX_ABS = 1e15
@@ -80,6 +84,24 @@ def fixed_column(values, decimals: int) -> np.ndarray:
     return out
 
 
+def workers() -> int:
+    """Threads for formatting: the usable CPUs, at most 4 (numpy releases the GIL)."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        n = os.cpu_count() or 1
+    return max(1, min(4, n))
+
+
+def fixed_columns(specs: list[tuple[np.ndarray, int]]) -> list[np.ndarray]:
+    """:func:`fixed_column` of every ``(values, decimals)``, in parallel threads."""
+    n = workers()
+    if n == 1 or len(specs) == 1 or sum(np.size(v) for v, _ in specs) < 200_000:
+        return [fixed_column(v, d) for v, d in specs]
+    with ThreadPoolExecutor(n) as pool:
+        return list(pool.map(lambda spec: fixed_column(*spec), specs))
+
+
 def text_column(labels: list[str], counts) -> np.ndarray:
     """One text label per group, repeated ``counts[i]`` times; ``(sum(counts), w)`` bytes."""
     enc = [s.encode("utf-8") for s in labels]
@@ -93,24 +115,30 @@ def text_column(labels: list[str], counts) -> np.ndarray:
 def join_columns(columns: list[np.ndarray], chunk: int = 1 << 15) -> bytes:
     """Rows of the byte matrices joined by commas, one line per row.
 
-    Works through the rows in cache-sized chunks: one big matrix would cost
-    more in page faults than the formatting itself.
+    Works through the rows in cache-sized chunks (one big matrix would cost
+    more in page faults than the formatting itself), the chunks spread over
+    :func:`workers` threads.
     """
     n = columns[0].shape[0]
     widths = [c.shape[1] for c in columns]
     total = sum(widths) + len(columns)
-    out = []
-    buf = np.zeros((min(chunk, max(n, 1)), total), dtype=np.uint8)
     seps = np.cumsum([w + 1 for w in widths]) - 1
-    buf[:, seps[:-1]] = ord(",")
-    buf[:, seps[-1]] = ord("\n")
-    for lo in range(0, n, chunk):
+
+    def rows(lo: int) -> bytes:
         hi = min(lo + chunk, n)
-        b = buf[:hi - lo]
+        b = np.empty((hi - lo, total), dtype=np.uint8)
+        b[:, seps[:-1]] = ord(",")
+        b[:, seps[-1]] = ord("\n")
         off = 0
         for c, w in zip(columns, widths, strict=True):
             b[:, off:off + w] = c[lo:hi]
             off += w + 1
         flat = b.ravel()
-        out.append(flat[flat != 0].tobytes())
-    return b"".join(out)
+        return flat[flat != 0].tobytes()
+
+    starts = range(0, n, chunk)
+    k = workers()
+    if k == 1 or n < 4 * chunk:
+        return b"".join(rows(lo) for lo in starts)
+    with ThreadPoolExecutor(k) as pool:                 # chunks come back in order
+        return b"".join(pool.map(rows, starts))

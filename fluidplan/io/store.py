@@ -23,7 +23,7 @@ import numpy as np
 from numpy.lib import format as npformat
 
 from .. import __version__
-from ..core.grid import Frame, OccupancyGrid
+from ..core.grid import Frame, OccupancyGrid, is_union_of_regions
 from ..core.potential import Potential
 from ..core.problem import SOURCE_MODELS, Endpoint
 from ..errors import InputError, PotentialFileError
@@ -313,15 +313,13 @@ def load_potential(path) -> tuple[Potential, dict]:
     sources = ()
     if meta["source_model"] == "point" and isinstance(meta.get("sources"), list):
         sources = tuple(_endpoint_from(e) for e in meta["sources"])
-    labels = grid.regions
     for s in sinks:
         r, c = s.cell
         if not (grid.in_bounds(r, c) and solved[r, c]):
             raise _fail(path, "a sink of meta lies outside the solved cells")
     # the solved cells are exactly the free regions that hold a sink (finite there, NaN
     # everywhere else): a hole or an island of values means the file is not a solve
-    sink_regions = np.unique([labels[s.cell] for s in sinks])
-    if not np.array_equal(solved, np.isin(labels, sink_regions)):
+    if not is_union_of_regions(solved, free, [s.cell for s in sinks]):
         raise _fail(path, "'phi' is not finite on exactly the free regions of its sinks "
                           "(the file was altered)")
     info = {k: meta[k] for k in ("solver", "requested", "iterations", "residual", "tol",

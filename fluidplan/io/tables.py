@@ -19,7 +19,7 @@ import numpy as np
 
 from ..core.grid import Frame
 from .atomic import atomic_write
-from .fastcsv import fixed_column, join_columns, text_column
+from .fastcsv import fixed_columns, join_columns, text_column
 
 __all__ = ["PATH_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv", "write_summary_csv",
            "summary_rows", "paths_csv_bytes", "read_paths_csv"]
@@ -56,16 +56,14 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     top = float(np.nanmax(np.abs(phi))) if np.isfinite(phi).any() else 1.0
     phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
     xy = _xy_decimals(frame)
-    col_b, row_b = fixed_column(col, 3), fixed_column(row, 3)
-    if frame.kind == "grid" and xy == 3:
-        x_b, y_b = col_b, row_b           # the grid frame *is* col, row: format once
-    else:
-        x_b, y_b = fixed_column(x, xy), fixed_column(y, xy)
-    cols = [
-        text_column([_csv_field(p.name) for p in done], counts),
-        fixed_column(step, 0), x_b, y_b, fixed_column(theta, 3), col_b, row_b,
-        fixed_column(phi, phi_dec), fixed_column(speed, 6), fixed_column(tm, 4),
-    ]
+    same_xy = frame.kind == "grid" and xy == 3   # the grid frame *is* col, row: format once
+    specs = [(step, 0), (col, 3), (row, 3), (theta, 3), (phi, phi_dec), (speed, 6), (tm, 4)]
+    if not same_xy:
+        specs += [(x, xy), (y, xy)]
+    step_b, col_b, row_b, theta_b, phi_b, speed_b, tm_b, *xy_b = fixed_columns(specs)
+    x_b, y_b = xy_b if xy_b else (col_b, row_b)
+    cols = [text_column([_csv_field(p.name) for p in done], counts),
+            step_b, x_b, y_b, theta_b, col_b, row_b, phi_b, speed_b, tm_b]
     return header + join_columns(cols)
 
 

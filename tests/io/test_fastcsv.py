@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -58,3 +59,20 @@ def test_empty_and_text_columns():
     lines = join_columns([m, fixed_column([1.0, 2.0, 3.0], 1)]).decode().splitlines()
     assert lines == ["a,1.0", "a,2.0", ",3.0"]
     assert _rows(fixed_column([math.nan], 0)) == ["nan"]
+
+
+def test_threaded_formatting_is_byte_identical(monkeypatch):
+    from fluidplan.io import fastcsv
+
+    rng = np.random.default_rng(7)
+    n = 300_000                                   # above the threading thresholds
+    specs = [(rng.normal(0, 1e3, n), 3), (rng.uniform(-1, 1, n), 9), (np.arange(n), 0)]
+    specs[0][0][::997] = np.nan
+
+    def render():
+        return fastcsv.join_columns(fastcsv.fixed_columns(specs), chunk=1 << 12)
+
+    threaded = render()
+    monkeypatch.setattr(fastcsv, "workers", lambda: 1)
+    assert render() == threaded
+    assert threaded.count(b"\n") == n

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,12 +67,40 @@ class SolveInfo:
         }
 
 
+class _Adjacency:
+    """The symmetric 0/1 adjacency of an edge list as CSR, and the degrees.
+
+    Built straight from the edge list (independent of any solver's
+    hierarchy); the last one is kept while its edge array lives, since a
+    solve checks the same edges several times.
+    """
+
+    _last: tuple | None = None
+
+    def __init__(self, edges: np.ndarray, n: int):
+        a, b = edges[:, 0], edges[:, 1]
+        self.w = _mg._Csr.from_coo(n, n, np.concatenate([a, b]), np.concatenate([b, a]),
+                                   np.ones(2 * a.size))
+        self.deg = np.diff(self.w.indptr).astype(np.float64)
+
+    @classmethod
+    def of(cls, edges: np.ndarray, n: int) -> _Adjacency:
+        last = cls._last
+        if last is not None and last[0]() is edges and last[1] == n:
+            return last[2]
+        adj = cls(edges, n)
+        cls._last = (weakref.ref(edges), n, adj)
+        return adj
+
+    def neighbour_sum(self, x: np.ndarray) -> np.ndarray:
+        return self.w.matmul(x)
+
+
 def apply_operator(edges: np.ndarray, n: int, x: np.ndarray) -> np.ndarray:
-    """``L x`` from the edge list (no matrix kept): ``deg x - W x``."""
-    a, b = edges[:, 0], edges[:, 1]
-    y = (np.bincount(a, minlength=n) + np.bincount(b, minlength=n)) * x
-    y -= np.bincount(a, weights=x[b], minlength=n)
-    y -= np.bincount(b, weights=x[a], minlength=n)
+    """``L x`` from the edge list: ``deg x - W x`` (unit weights, Eq. 10's 5-point stencil)."""
+    adj = _Adjacency.of(edges, n)
+    y = adj.deg * x
+    y -= adj.neighbour_sum(x)
     return y
 
 
@@ -93,14 +122,15 @@ def residual_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
     per-cell emission error it implies is still ``~ε |φ|``, far below any
     cell's emission.
     """
-    n = f.size
-    a, b = edges[:, 0], edges[:, 1]
-    ax = np.abs(x)
-    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    bound = deg * ax + np.bincount(a, weights=ax[b], minlength=n) + np.bincount(
-        b, weights=ax[a], minlength=n) + np.abs(f)
     nf = float(np.linalg.norm(f))
-    return float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf) if nf else 0.0
+    if not nf:
+        return 0.0
+    adj = _Adjacency.of(edges, f.size)
+    ax = np.abs(x)
+    bound = adj.deg * ax
+    bound += adj.neighbour_sum(ax)
+    bound += np.abs(f)
+    return float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
 
 
 def _direct(edges, f):

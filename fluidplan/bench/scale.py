@@ -194,10 +194,11 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
     save_png(png, free)
     base = {"family": fam, "size": size, "free_cells": n}
     out = []
-    # best of 3 (for fluidplan and its peers alike) up to 2048², where the issues' speed
-    # targets are set: one disturbed run on a shared machine must not decide a verdict
-    repeat = 3 if size <= 2048 and not quick else 1
-    budget = 60.0 if size <= 2048 else 2.0
+    # best of 3 up to 1024², where the tightest speed target is set, with fluidplan and
+    # pyamg RS alternating run by run: on a shared machine the load drifts over minutes,
+    # and alternating makes both see the same drift
+    repeat = 3 if size <= 1024 and not quick else 1
+    budget = 60.0 if size <= 1024 else 2.0
 
     def add(method, kind, row):
         row = {**base, "method": method, "kind": kind, **row}
@@ -207,29 +208,40 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
                 row.get("skipped") or row.get("note", ""))
         log(f"scale: {fam} {size}²: {method}: {what}")
 
+    def better(new, old, key):
+        return old is None or (bool(new.get("converged")) and
+                               (not old.get("converged") or new[key] < old[key]))
+
     log(f"scale: {fam} {size}² ({n:,} free cells)")
-    solvers = [None] + (["sor"] if size <= limits["sor"] else [])
-    for solver in solvers:
-        best = None
-        for _ in range(repeat if solver is None else 1):
-            r = _solve_process(png, goal, tmp / "x.npz", solver, baseline)
-            if best is None or (r.get("converged") and
-                                r["process_seconds"] < best["process_seconds"]):
-                best = r
-        add("fluidplan solve" + (f" --solver {solver}" if solver else ""), "fluidplan", best)
     need = [k for k in ("rs", "sa", "direct") if size <= limits[k]]
     if need:
         g, A, b = _problem_rhs(free, goal)
+    best = rs = None
+    for _ in range(repeat):
+        r = _solve_process(png, goal, tmp / "x.npz", None, baseline)
+        best = r if better(r, best, "process_seconds") else best
+        if "rs" in need:
+            row = _peer(lambda: peers.pyamg_solve(A, b, "rs", TOL, PYAMG_MAXITER), 1)
+            rs = row if (rs is None or (row.get("skipped") is None
+                                        and better(row, rs, "seconds"))) else rs
+            if row.get("skipped"):
+                break
+    add("fluidplan solve", "fluidplan", best)
+    if size <= limits["sor"]:
+        add("fluidplan solve --solver sor", "fluidplan",
+            _solve_process(png, goal, tmp / "x.npz", "sor", baseline))
     for kind, label in (("rs", "pyamg RS+CG"), ("sa", "pyamg SA+CG"), ("direct", "scipy direct")):
         if kind not in need:
             opt = {"rs": "--peer-max", "sa": "--sa-max", "direct": "--direct-max"}[kind]
             add(label, "direct" if kind == "direct" else "pyamg",
                 {"skipped": f"above {opt} {limits[kind]}"})
+        elif kind == "rs":
+            add(label, "pyamg", rs)
         elif kind == "direct":
             add(label, "direct", _peer(lambda: peers.direct_solve(A, b, TOL), 1))
         else:
             add(label, "pyamg", _peer(lambda kind=kind: peers.pyamg_solve(
-                A, b, kind, TOL, PYAMG_MAXITER), repeat if kind == "rs" else 1, budget))
+                A, b, kind, TOL, PYAMG_MAXITER), 1))
     if need:
         del g, A, b
     add("scipy dijkstra", "dijkstra", _peer(lambda: _dijkstra(free, goal), repeat, budget))
@@ -305,8 +317,8 @@ def _section(rows, sizes, families, quick) -> Section:
     t_main = Table("Solve time: the whole `fluidplan solve` process against in-process peers",
                    cols, main, [
                        "'fluidplan solve s' is the wall time of the whole command (start-up, "
-                       "PNG read, solve, npz write), best of 3 up to 2048² (pyamg RS and dijkstra "
-                       "likewise; SA and direct one run), one run above; "
+                       "PNG read, solve, npz write), best of 3 up to 1024², alternating run by run "
+                       "with pyamg RS (also best of 3; SA and direct one run), one run above; "
                        "'(solver s)' is the solve alone as the command reports it.",
                        "pyamg: setup + projected PCG to relative residual 1e-10 (or the "
                        "float64 rounding floor), in-process, matrix assembly not counted. "

@@ -53,3 +53,14 @@ def test_debug_shows_traceback_only_when_asked(cli, tmp_path):
     assert "Traceback" not in r.err
     r = cli("--debug", "solve", tmp_path / "x.png", "--goal", "1,1")
     assert r.code == 2 and "Traceback" in r.err
+
+
+def test_python_dash_m_runs_the_cli():
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "fluidplan", "--help"], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 0
+    for cmd in ("solve", "plan", "run", "render", "check", "bench"):
+        assert cmd in r.stdout

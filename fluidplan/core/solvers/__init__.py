@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -67,40 +66,12 @@ class SolveInfo:
         }
 
 
-class _Adjacency:
-    """The symmetric 0/1 adjacency of an edge list as CSR, and the degrees.
-
-    Built straight from the edge list (independent of any solver's
-    hierarchy); the last one is kept while its edge array lives, since a
-    solve checks the same edges several times.
-    """
-
-    _last: tuple | None = None
-
-    def __init__(self, edges: np.ndarray, n: int):
-        a, b = edges[:, 0], edges[:, 1]
-        self.w = _mg._Csr.from_coo(n, n, np.concatenate([a, b]), np.concatenate([b, a]),
-                                   np.ones(2 * a.size))
-        self.deg = np.diff(self.w.indptr).astype(np.float64)
-
-    @classmethod
-    def of(cls, edges: np.ndarray, n: int) -> _Adjacency:
-        last = cls._last
-        if last is not None and last[0]() is edges and last[1] == n:
-            return last[2]
-        adj = cls(edges, n)
-        cls._last = (weakref.ref(edges), n, adj)
-        return adj
-
-    def neighbour_sum(self, x: np.ndarray) -> np.ndarray:
-        return self.w.matmul(x)
-
-
 def apply_operator(edges: np.ndarray, n: int, x: np.ndarray) -> np.ndarray:
-    """``L x`` from the edge list: ``deg x - W x`` (unit weights, Eq. 10's 5-point stencil)."""
-    adj = _Adjacency.of(edges, n)
-    y = adj.deg * x
-    y -= adj.neighbour_sum(x)
+    """``L x`` from the edge list (no matrix kept): ``deg x - W x`` (Eq. 10's 5-point stencil)."""
+    a, b = edges[:, 0], edges[:, 1]
+    y = (np.bincount(a, minlength=n) + np.bincount(b, minlength=n)) * x
+    y -= np.bincount(a, weights=x[b], minlength=n)
+    y -= np.bincount(b, weights=x[a], minlength=n)
     return y
 
 
@@ -122,15 +93,29 @@ def residual_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
     per-cell emission error it implies is still ``~ε |φ|``, far below any
     cell's emission.
     """
+    return residual_and_floor(edges, f, x)[1]
+
+
+def residual_and_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    """:func:`relative_residual` and :func:`residual_floor` at once, sharing the passes."""
     nf = float(np.linalg.norm(f))
-    if not nf:
-        return 0.0
-    adj = _Adjacency.of(edges, f.size)
-    ax = np.abs(x)
-    bound = adj.deg * ax
-    bound += adj.neighbour_sum(ax)
+    if nf == 0.0:
+        return 0.0, 0.0
+    n = f.size
+    a, b = edges[:, 0], edges[:, 1]
+    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    xa, xb = x[a], x[b]
+    lx = deg * x
+    lx -= np.bincount(a, weights=xb, minlength=n)
+    lx -= np.bincount(b, weights=xa, minlength=n)
+    res = float(np.linalg.norm(f - lx)) / nf
+    np.abs(xa, out=xa)
+    np.abs(xb, out=xb)
+    bound = deg * np.abs(x)
+    bound += np.bincount(a, weights=xb, minlength=n)
+    bound += np.bincount(b, weights=xa, minlength=n)
     bound += np.abs(f)
-    return float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
+    return res, float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
 
 
 def _direct(edges, f):
@@ -279,8 +264,7 @@ def solve_system(rows, cols, edges, f, options: SolverOptions | None = None, *,
                 rows, cols, edges, f, levels=options.levels or 4, sweeps=3, tol=tol,
                 maxiter=maxiter or 2000, stop=options.stop, mu=options.mu or 1e-3,
                 callback=callback)
-        res = relative_residual(edges, f, x)
-        floor = residual_floor(edges, f, x)
+        res, floor = residual_and_floor(edges, f, x)
         finite = bool(np.all(np.isfinite(x)))
         if finite and res < tol:
             converged_by = "tolerance"

@@ -146,6 +146,7 @@ class DescentField:
         self._shortest: np.ndarray | None = None
         self._escape: dict[int, list[int]] = {}
         self._g_ref: float | None = None
+        self._padded: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # -- neighbour tables ---------------------------------------------------------------
     def neighbour_drops(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -469,6 +470,23 @@ def _velocity(field: DescentField) -> tuple[np.ndarray, np.ndarray]:
     return u, v
 
 
+def _padded(field: DescentField, arr: np.ndarray) -> np.ndarray:
+    """``arr`` on the solved cells (0 elsewhere) inside a ring of zeros, flat; cached.
+
+    The streamline tracer interpolates the same velocity arrays at every step,
+    so each is padded once per field.  Index ``-1`` is the solved mask padded
+    the same way (the interpolation weights).
+    """
+    key = -1 if arr is None else id(arr)
+    hit = field._padded.get(key)
+    if hit is None or hit[0] is not arr:
+        h, w = field.shape
+        out = np.zeros((h + 2, w + 2))
+        out[1:-1, 1:-1] = field.solved if arr is None else np.where(field.solved, arr, 0.0)
+        hit = field._padded[key] = (arr, out.ravel())
+    return hit[1]
+
+
 def _interp(field: DescentField, arr: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Bilinear interpolation of a cell-centre field over solved cells only.
 
@@ -477,11 +495,7 @@ def _interp(field: DescentField, arr: np.ndarray, x: np.ndarray, y: np.ndarray) 
     h, w = field.shape
     wp = w + 2
     # one ring of unsolved cells around the map, so every corner index is in bounds
-    val = np.zeros((h + 2, wp))
-    val[1:-1, 1:-1] = np.where(field.solved, arr, 0.0)
-    wgt = np.zeros((h + 2, wp))
-    wgt[1:-1, 1:-1] = field.solved
-    val, wgt = val.ravel(), wgt.ravel()
+    val, wgt = _padded(field, arr), _padded(field, None)
     x0 = np.clip(np.floor(x), -1, w - 1)
     y0 = np.clip(np.floor(y), -1, h - 1)
     fx, fy = np.clip(x - x0, 0.0, 1.0), np.clip(y - y0, 0.0, 1.0)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["GridGraph", "grid_graph", "apply_laplacian", "laplacian_matrix"]
+__all__ = ["GridGraph", "grid_graph", "apply_laplacian", "laplacian_matrix", "edge_laplacian"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,14 +98,23 @@ def grid_graph(mask: np.ndarray) -> GridGraph:
 
 def laplacian_matrix(graph: GridGraph, weights: np.ndarray | None = None) -> sp.csr_matrix:
     """The graph Laplacian ``L = D - W`` as CSR (``-Δ_h``, Eq. (6) with h = 1)."""
-    n = graph.n
-    i, j = graph.edges[:, 0], graph.edges[:, 1]
-    w = np.ones(i.size) if weights is None else np.asarray(weights, dtype=np.float64)
-    deg = np.bincount(i, weights=w, minlength=n) + np.bincount(j, weights=w, minlength=n)
-    rows = np.concatenate([i, j, np.arange(n)])
-    cols = np.concatenate([j, i, np.arange(n)])
-    vals = np.concatenate([-w, -w, deg])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+    return edge_laplacian(graph.n, graph.edges[:, 0], graph.edges[:, 1], weights)
+
+
+def edge_laplacian(n: int, a: np.ndarray, b: np.ndarray, weights: np.ndarray | None = None,
+                   degree: np.ndarray | None = None) -> sp.csr_matrix:
+    """``L = D - W`` as CSR for the ``n`` nodes and edges ``(a[k], b[k])``.
+
+    ``weights`` default to 1 (the 5-point stencil); ``degree`` (the row sums
+    of ``W``) is computed unless the caller already has it.
+    """
+    w = np.ones(a.size) if weights is None else np.asarray(weights, dtype=np.float64)
+    if degree is None:
+        degree = np.bincount(a, weights=w, minlength=n) + np.bincount(b, weights=w, minlength=n)
+    idx = np.arange(n)
+    return sp.csr_matrix((np.concatenate([-w, -w, degree]),
+                          (np.concatenate([a, b, idx]), np.concatenate([b, a, idx]))),
+                         shape=(n, n))
 
 
 def apply_laplacian(phi: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -20,10 +20,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from ...errors import ConvergenceError
+from ..laplacian import edge_laplacian
 from ..problem import SolverOptions
 from . import multigrid as _mg
 from .sor import optimal_omega, sor
@@ -122,12 +122,7 @@ def _direct(edges, f):
     n = f.size
     if n == 1:
         return np.zeros(1)
-    a, b = edges[:, 0], edges[:, 1]
-    deg = (np.bincount(a, minlength=n) + np.bincount(b, minlength=n)).astype(np.float64)
-    idx = np.arange(n)
-    L = sp.csc_matrix((np.concatenate([-np.ones(a.size), -np.ones(a.size), deg]),
-                       (np.concatenate([a, b, idx]), np.concatenate([b, a, idx]))),
-                      shape=(n, n))
+    L = edge_laplacian(n, edges[:, 0], edges[:, 1]).tocsc()
     x = np.zeros(n)
     # pin node 0: the constant of a connected region is free (DESIGN-NOTES §1)
     x[1:] = spsolve(L[1:, 1:], f[1:])

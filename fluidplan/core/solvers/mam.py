@@ -31,6 +31,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from ..laplacian import edge_laplacian
+
 __all__ = ["MAMHierarchy", "build_mam"]
 
 OMEGA_P = 2.0 / 3.0   # damping of the Jacobi step that smooths the interpolation
@@ -130,12 +132,7 @@ def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: 
               sweeps: int = 3, exact_coarse: bool = True) -> MAMHierarchy:
     """The seed's multigrid on the 4-connected free-cell graph ``(rows, cols, edges)``."""
     n = int(rows.size)
-    i, j = edges[:, 0], edges[:, 1]
-    deg = (np.bincount(i, minlength=n) + np.bincount(j, minlength=n)).astype(np.float64)
-    idx = np.arange(n)
-    a = sp.csr_matrix((np.concatenate([-np.ones(i.size), -np.ones(i.size), deg]),
-                       (np.concatenate([i, j, idx]), np.concatenate([j, i, idx]))),
-                      shape=(n, n))
+    a = edge_laplacian(n, edges[:, 0], edges[:, 1])
     out = [_level(a, ((rows + cols) & 1).astype(np.int64))]   # red-black on the fine grid
     r, c = rows.astype(np.int64), cols.astype(np.int64)
     while len(out) < levels and a.shape[0] > 4:

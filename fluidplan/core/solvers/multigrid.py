@@ -77,6 +77,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
+from ..laplacian import edge_laplacian
+
 __all__ = ["Hierarchy", "build_hierarchy", "fcg"]
 
 #: A level is solved directly once it has at most this many nodes.
@@ -219,14 +221,6 @@ def _prio(n: int) -> np.ndarray:
     """A fixed pseudo-random priority per node (deterministic, no RNG state)."""
     i = np.arange(n, dtype=np.uint64)
     return (i * np.uint64(2654435761) + np.uint64(12345)) % np.uint64(4294967291)
-
-
-def _laplacian(n, a, b, w, d):
-    """``L = D - W`` from an edge list, as CSR."""
-    idx = np.arange(n)
-    return sp.csr_matrix((np.concatenate([-w, -w, d]),
-                          (np.concatenate([a, b, idx]), np.concatenate([b, a, idx]))),
-                         shape=(n, n))
 
 
 def _coloring(n, a, b, br, bc) -> np.ndarray:
@@ -1096,7 +1090,7 @@ def _aggregate_rb(lv: _Smooth, a, b, br, bc, cells: bool):
 def _direct_level(n, a, b, w, d=None) -> _Direct:
     if d is None:
         d = np.bincount(a, weights=w, minlength=n) + np.bincount(b, weights=w, minlength=n)
-    L = _laplacian(n, a, b, w, d)
+    L = edge_laplacian(n, a, b, w, d)
     lu = splu(L[1:, 1:].tocsc()) if n > 1 else None
     return _Direct(n=n, lu=lu, L=L)
 

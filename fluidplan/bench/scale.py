@@ -250,6 +250,33 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
 
 # -- tables -----------------------------------------------------------------------------------
 
+def _ratio_target(rows, families, size, method, peer, quick, title, goal, *,
+                  fluidplan_time_when_peer_fails=False) -> Target | None:
+    """The target "fluidplan's whole process ≤ 0.5x ``method``" at ``size``, or ``None``."""
+    parts, ok_all, measured_any = [], True, False
+    for fam in families:
+        fp = _get(rows, fam, size, "fluidplan solve")
+        other = _get(rows, fam, size, method)
+        if not fp or not other or other.get("skipped"):
+            continue
+        measured_any = True
+        ps = fp.get("process_seconds") if fp.get("converged") else None
+        if other.get("converged"):
+            ratio = _ratio(ps, other.get("seconds"))
+            parts.append(f"{fam} {ratio:.2f}x" if ratio else f"{fam} fluidplan failed")
+            ok_all &= bool(ratio and ratio <= 0.5)
+        else:
+            text = f"{fam}: {peer} did not converge"
+            if fluidplan_time_when_peer_fails:
+                text += f", fluidplan {ps:.1f} s" if ps else ", neither did fluidplan"
+            parts.append(text)
+            ok_all &= bool(ps)
+    if not measured_any:
+        return None
+    return Target(title, goal, "; ".join(parts), None if quick else ok_all,
+                  f"fluidplan bench scale --sizes {size}")
+
+
 def _get(rows, fam, size, method):
     for r in rows:
         if r["family"] == fam and r["size"] == size and r["method"] == method:
@@ -406,48 +433,15 @@ def _section(rows, sizes, families, quick) -> Section:
 
     targets = []
     for size in (1024, 2048):
-        parts, ok_all, measured_any = [], True, False
-        for fam in families:
-            fp = _get(rows, fam, size, "fluidplan solve")
-            rs = _get(rows, fam, size, "pyamg RS+CG")
-            if not fp or not rs or rs.get("skipped"):
-                continue
-            measured_any = True
-            ps = fp.get("process_seconds") if fp.get("converged") else None
-            if rs.get("converged"):
-                ratio = _ratio(ps, rs.get("seconds"))
-                parts.append(f"{fam} {ratio:.2f}x" if ratio else f"{fam} fluidplan failed")
-                ok_all &= bool(ratio and ratio <= 0.5)
-            else:
-                parts.append(f"{fam}: pyamg did not converge" +
-                             (f", fluidplan {ps:.1f} s" if ps else ", neither did fluidplan"))
-                ok_all &= bool(ps)
-        if measured_any:
-            targets.append(Target(f"solve at {size}²: whole process ≤ 0.5x pyamg RS (best)",
-                                  "≤ 0.5x", "; ".join(parts),
-                                  None if quick else ok_all,
-                                  f"fluidplan bench scale --sizes {size}"))
-    for size in (1024, 2048):
-        parts, ok_all, measured_any = [], True, False
-        for fam in families:
-            fp = _get(rows, fam, size, "fluidplan solve")
-            sa = _get(rows, fam, size, "pyamg SA+CG")
-            if not fp or not sa or sa.get("skipped"):
-                continue
-            measured_any = True
-            ps = fp.get("process_seconds") if fp.get("converged") else None
-            if sa.get("converged"):
-                ratio = _ratio(ps, sa.get("seconds"))
-                parts.append(f"{fam} {ratio:.2f}x" if ratio else f"{fam} fluidplan failed")
-                ok_all &= bool(ratio and ratio <= 0.5)
-            else:
-                parts.append(f"{fam}: pyamg SA did not converge")
-                ok_all &= bool(ps)
-        if measured_any and size == 1024:
-            targets.append(Target(f"solve at {size}²: whole process ≤ 0.5x pyamg SA",
-                                  "≤ 0.5x (issue 8)", "; ".join(parts),
-                                  None if quick else ok_all,
-                                  f"fluidplan bench scale --sizes {size}"))
+        t = _ratio_target(rows, families, size, "pyamg RS+CG", "pyamg", quick,
+                          f"solve at {size}²: whole process ≤ 0.5x pyamg RS (best)", "≤ 0.5x",
+                          fluidplan_time_when_peer_fails=True)
+        if t is not None:
+            targets.append(t)
+    t = _ratio_target(rows, families, 1024, "pyamg SA+CG", "pyamg SA", quick,
+                      "solve at 1024²: whole process ≤ 0.5x pyamg SA", "≤ 0.5x (issue 8)")
+    if t is not None:
+        targets.append(t)
     m3 = [(fam, _get(rows, fam, 1024, "fluidplan solve"), _get(rows, fam, 1024, "pyamg RS+CG"))
           for fam in families if fam.startswith("maze")]
     for fam, fp, rs in m3:

@@ -220,12 +220,9 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
     for _ in range(repeat):
         r = _solve_process(png, goal, tmp / "x.npz", None, baseline)
         best = r if better(r, best, "process_seconds") else best
-        if "rs" in need:
+        if "rs" in need and not (rs and rs.get("skipped")):   # a missing peer: tried once
             row = _peer(lambda: peers.pyamg_solve(A, b, "rs", TOL, PYAMG_MAXITER), 1)
-            rs = row if (rs is None or (row.get("skipped") is None
-                                        and better(row, rs, "seconds"))) else rs
-            if row.get("skipped"):
-                break
+            rs = row if better(row, rs, "seconds") else rs
     add("fluidplan solve", "fluidplan", best)
     if size <= limits["sor"]:
         add("fluidplan solve --solver sor", "fluidplan",

@@ -193,7 +193,7 @@ class DescentField:
     def shortest_succ(self) -> np.ndarray:
         """Successor on the shortest descending path (Theorem 2); -1 = none."""
         if self._shortest is None:
-            h, w = self.shape
+            w = self.shape[1]
             down = self._downhill()                                  # Property 4: φ falls
             offsets = MOVES[:, 0] * w + MOVES[:, 1]
             graph = self._uphill_graph(down, offsets)

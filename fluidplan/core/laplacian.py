@@ -67,17 +67,6 @@ class GridGraph:
         return GridGraph(mask=mask, index=index, rows=rows, cols=cols,
                          edges=new[e].astype(self.edges.dtype))
 
-    def components(self) -> tuple[int, np.ndarray]:
-        """Connected components: ``(count, label of each node)`` (labels 0..count-1)."""
-        import scipy.sparse as sp
-        from scipy.sparse.csgraph import connected_components
-
-        n = self.n
-        e = self.edges
-        g = sp.csr_matrix((np.ones(e.shape[0], dtype=np.int8), (e[:, 0], e[:, 1])),
-                          shape=(n, n))
-        return connected_components(g, directed=False)
-
 
 def grid_graph(mask: np.ndarray) -> GridGraph:
     """Build the 4-connected graph of the ``True`` cells of ``mask``."""

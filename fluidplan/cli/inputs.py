@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..api import problem_from_map
+from ..api import Potential, problem_from_map
 from ..core.potential import estimate_solve_bytes
 from ..core.problem import Endpoint, Problem, SolverOptions
 from ..errors import InputError, ResourceError
@@ -156,3 +156,21 @@ def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
         taken.add(name)
         starts.append(Robot(name=name, x=float(col), y=float(row), theta=theta))
     return starts
+
+
+def potential_and_scenario(potential_path, scenario_path):
+    """Load a saved potential and, if given, the scenario it must have been solved for.
+
+    Returns ``(potential, scenario or None, frame)``: the scenario's frame when
+    there is one, else the potential's.  A scenario on another map (by content,
+    not by name) is an input error naming the potential.
+    """
+    pot = Potential.load(potential_path)
+    if scenario_path is None:
+        return pot, None, pot.frame
+    scen = load_scenario(scenario_path)
+    if scen.grid.sha256 != pot.meta["map_sha256"]:
+        raise InputError(f"the potential was solved on another map than the scenario's "
+                         f"({scen.map.path}); solve it again", path=potential_path)
+    return pot, scen, scen.frame
+

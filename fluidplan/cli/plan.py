@@ -7,11 +7,9 @@ from pathlib import Path
 
 import click
 
-from ..api import Potential
 from ..errors import InputError
 from ..io.atomic import output_batch, preflight_outputs
-from ..io.scenario import load_scenario
-from .inputs import collect_starts, refuse_overwrite_inputs
+from .inputs import collect_starts, potential_and_scenario, refuse_overwrite_inputs
 from .options import common, json_option, planner_option, quiet_option, scenario_option
 from .outputs import write_plan_outputs
 
@@ -50,16 +48,7 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
     says why: unreachable, start_blocked, stuck, no_feasible_pose).
     """
     t0 = time.perf_counter()
-    pot = Potential.load(potential_path)
-    scen = None
-    if scenario is not None:
-        scen = load_scenario(scenario)
-        if scen.grid.sha256 != pot.meta["map_sha256"]:
-            raise InputError(f"the potential was solved on another map than the scenario's "
-                             f"({scen.map.path}); solve it again", path=potential_path)
-        frame = scen.frame
-    else:
-        frame = pot.frame
+    pot, scen, frame = potential_and_scenario(potential_path, scenario)
     starts = collect_starts(frame, scen, start_args, starts_file)
     if not starts:
         raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import click
 
-from ..api import Potential
 from ..errors import InputError
 from ..io.render import DEFAULT_LAYERS, SCALES, load_traces, parse_layers, render_overlay, save_png
-from ..io.scenario import load_scenario
-from .inputs import refuse_overwrite_inputs
+from .inputs import potential_and_scenario, refuse_overwrite_inputs
 from .options import common, json_option, quiet_option, scenario_option
 from .report import emit_json
 
@@ -86,15 +84,7 @@ def command(potential_path, paths_file, output, layers, scale_text, color_scale_
     scale = _parse_scale(scale_text)
     color_scale = _choice(color_scale_text, SCALES, "--color-scale")
     legend = _choice(legend_text, LEGENDS, "--legend")
-    pot = Potential.load(potential_path)
-    scen = None
-    frame = pot.frame
-    if scenario is not None:
-        scen = load_scenario(scenario)
-        if scen.grid.sha256 != pot.meta["map_sha256"]:
-            raise InputError(f"the potential was solved on another map than the scenario's "
-                             f"({scen.map.path})", path=potential_path)
-        frame = scen.frame
+    pot, scen, frame = potential_and_scenario(potential_path, scenario)
     refuse_overwrite_inputs([output], [potential_path, paths_file, scenario])
     traces, warnings = [], []
     if paths_file is not None:

@@ -57,15 +57,13 @@ def emit_json(doc) -> None:
 
 
 def _default(o):
-    import numpy as np
+    """numpy values as JSON numbers and lists (as in potential files); anything else as text."""
+    from ..io.store import json_default
 
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    return str(o)
+    try:
+        return json_default(o)
+    except TypeError:
+        return str(o)
 
 
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "KB": 1 << 10, "M": 1 << 20, "MB": 1 << 20,

@@ -81,7 +81,7 @@ def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None) 
 def save_potential(path, pot: Potential, *, map_path=None, extra: dict | None = None) -> dict:
     """Write ``potential.npz`` atomically; returns the meta written."""
     meta = potential_meta(pot, map_path=map_path, extra=extra)
-    text = json.dumps(meta, sort_keys=True, allow_nan=False, default=_json_default)
+    text = json.dumps(meta, sort_keys=True, allow_nan=False, default=json_default)
     with atomic_write(path, "wb") as fh:
         np.savez(fh, phi=np.ascontiguousarray(pot.phi, dtype=np.float64),
                  free=np.ascontiguousarray(pot.grid.free, dtype=bool),
@@ -90,7 +90,8 @@ def save_potential(path, pot: Potential, *, map_path=None, extra: dict | None = 
     return meta
 
 
-def _json_default(o):
+def json_default(o):
+    """``json.dumps``'s ``default`` for numpy scalars and arrays; anything else is an error."""
     if isinstance(o, np.integer):
         return int(o)
     if isinstance(o, np.floating):

@@ -3,43 +3,25 @@
     python scripts/accuracy_report.py [SIZE ...]        # default: 256 1024
 
 For every generated family, the distributed model is solved with the default
-solver and the 5-point Laplacian is applied here, by array shifts over the
-grid (not the solver's matrix), to φ: off the sink it must equal the emission
-b/|F|.  The point model (two sources, one sink on a rooms map) must be
-harmonic off its sources to 1e-8 of b.  Pits (cells other than the sink with
-no strictly lower 4-neighbour) are counted too.  Exit 1 if any bound fails.
+solver and the 5-point Laplacian is applied to φ by array shifts over the
+grid (``core.laplacian.apply_laplacian``, not the solver's matrix or edge
+list): off the sink it must equal the emission b/|F|.  The point model (two
+sources, one sink on a rooms map) must be harmonic off its sources to 1e-8
+of b.  Pits (cells other than the sink with no strictly lower 4-neighbour)
+are counted too.  Exit 1 if any bound fails.
 """
 
 import sys
 import time
 
 import numpy as np
+from pits import pits  # scripts/pits.py, beside this script
 
 from fluidplan.core import generate
 from fluidplan.core.grid import Frame, OccupancyGrid
+from fluidplan.core.laplacian import apply_laplacian
 from fluidplan.core.potential import solve_potential
 from fluidplan.core.problem import Endpoint, Problem, Robot
-
-
-def laplacian(phi: np.ndarray, free: np.ndarray) -> np.ndarray:
-    """``-(Δφ)`` per cell with zero flux through blocked faces and the border."""
-    p = np.pad(np.where(free, phi, 0.0), 1)
-    m = np.pad(free, 1).astype(np.float64)
-    c = p[1:-1, 1:-1]
-    out = np.zeros(phi.shape)
-    for sl in ((slice(2, None), slice(1, -1)), (slice(None, -2), slice(1, -1)),
-               (slice(1, -1), slice(2, None)), (slice(1, -1), slice(None, -2))):
-        out += m[sl] * (c - p[sl])
-    return np.where(free, out, np.nan)
-
-
-def pits(phi: np.ndarray, sink) -> int:
-    free = np.isfinite(phi)
-    p = np.pad(np.where(free, phi, np.inf), 1, constant_values=np.inf)
-    low = np.minimum.reduce([p[2:, 1:-1], p[:-2, 1:-1], p[1:-1, 2:], p[1:-1, :-2]])
-    bad = free & ~(low < p[1:-1, 1:-1])
-    bad[sink] = False
-    return int(bad.sum())
 
 
 def middle_free_cell(free):
@@ -66,7 +48,7 @@ def main(sizes) -> int:
             pot = solve_potential(problem(free, goal))
             dt = time.perf_counter() - t0
             e = 1.0 / free.sum()
-            lap = laplacian(pot.phi, free)
+            lap = apply_laplacian(pot.phi, free)
             lap[goal] += 1.0                      # the sink drains b = 1 beside its emission
             err = float(np.nanmax(np.abs(lap[free] - e)) / e)
             n_pits = pits(pot.phi, goal)
@@ -79,7 +61,7 @@ def main(sizes) -> int:
     starts = [cells[-5], cells[len(cells) // 2]]
     robots = tuple(Robot(f"r{i}", float(c), float(r)) for i, (r, c) in enumerate(starts))
     pot = solve_potential(problem(free, goal, "point", robots))
-    lap = laplacian(pot.phi, free)
+    lap = apply_laplacian(pot.phi, free)
     expect = np.zeros(free.shape)
     expect[goal] = -1.0
     for r, c in starts:

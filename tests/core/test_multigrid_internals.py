@@ -14,6 +14,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from fluidplan.core import generate
+from fluidplan.core.grid import label_regions
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual
@@ -219,6 +220,45 @@ def test_cell_blocks_are_the_block_components_of_a_grid_graph(family):
     intra = agg1[a] == agg1[b]
     m = sp.coo_matrix((np.ones(int(intra.sum())), (a[intra], b[intra])), shape=(g.n, g.n))
     assert connected_components(m, directed=False)[0] == nc1
+
+
+@pytest.mark.parametrize("pad", [(0, 0), (0, 1), (1, 2), (3, 3)])
+def test_coarse_blocks_line_up_with_a_mazes_walls(pad):
+    """3-wide corridors, 1-wide walls: the 4 x 4 blocks of the second aggregation hold one
+    maze cell each, wherever the maze sits on the lattice (unshifted, a block straddles a
+    wall on three of the four offsets and the level has up to twice the nodes)."""
+    pr, pc = pad
+    m = generate.maze(128, 128, corridor=3, wall=1, seed=2)
+    free = np.zeros((128 + pr, 128 + pc), dtype=bool)
+    free[pr:, pc:] = m
+    g = grid_graph(free)
+    h = mg.build_hierarchy(g.rows, g.cols, g.edges)
+    # the maze cells: the free cells off the wall lines (rows and columns 1 mod 4)
+    core = free.copy()
+    core[(np.arange(free.shape[0]) - pr) % 4 == 1, :] = False
+    core[:, (np.arange(free.shape[1]) - pc) % 4 == 1] = False
+    cells = label_regions(core)[1]
+    assert h.info["kinds"][:2] == ["smooth", "smooth"]
+    assert h.info["sizes"][2] == cells
+    f = rhs(g.n)
+    y, it, _ = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=40)
+    assert relative_residual(g.edges, f, h.from_fine(y)) < 1e-9
+    assert it <= 20
+
+
+def test_best_shift_keeps_the_most_edges_inside_blocks():
+    rng = np.random.default_rng(7)
+    br = rng.integers(0, 20, 400).astype(np.int32)
+    bc = rng.integers(0, 20, 400).astype(np.int32)
+    a = rng.integers(0, 400, 900).astype(np.int32)
+    b = rng.integers(0, 400, 900).astype(np.int32)
+
+    def inside(s):
+        key = mg._block_key(br, bc, s)[0]
+        return int(np.count_nonzero(key[a] == key[b]))
+
+    best = mg._best_shift(a, b, br, bc)
+    assert inside(best) == max(inside((sr, sc)) for sr in (0, 1) for sc in (0, 1))
 
 
 def test_damaged_grid_graphs_take_the_graph_search():

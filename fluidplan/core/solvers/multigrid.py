@@ -12,7 +12,9 @@ hierarchy here is built from the free-cell graph itself:
   Laplacian is again a graph Laplacian whose edge weight between two
   aggregates is the number of fine faces between them ("conductance
   coarsening").  Two corridors that share a block but not a door stay two
-  nodes, so no flux leaks through thin walls.
+  nodes, so no flux leaks through thin walls.  On coarse levels the block
+  lattice is shifted by one (per axis) where that cuts fewer edges, so blocks
+  line up with a maze's walls instead of straddling them (:func:`_best_shift`).
 * **Elimination levels** (beyond the seed, after Livne & Brandt's LAMG).
   Nodes of degree 1 or 2 (dead-end tips and the cells of 1-wide corridors)
   are eliminated exactly, an independent set at a time: the Schur complement
@@ -969,13 +971,13 @@ def _merge_edges(n, a, b, w):
 
 def _aggregate(n, a, b, w, br, bc):
     """Connected components inside each 2 x 2 block of the block lattice."""
-    nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc)
+    nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc, _best_shift(a, b, br, bc))
     a2, b2, w2 = _merge_edges(nc, agg[a], agg[b], w)
     return nc, agg, a2, b2, w2, nbr_, nbc_
 
 
-def _block_key(br, bc):
-    cbr, cbc = br >> AGG_SHIFT, bc >> AGG_SHIFT
+def _block_key(br, bc, shift=(0, 0)):
+    cbr, cbc = (br + shift[0]) >> AGG_SHIFT, (bc + shift[1]) >> AGG_SHIFT
     width = int(cbc.max()) + 1 if cbc.size else 1
     height = int(cbr.max()) + 1 if cbr.size else 1
     key = cbr.astype(_itype(height * width))
@@ -984,9 +986,38 @@ def _block_key(br, bc):
     return key, cbr, cbc, height * width
 
 
-def _block_components(n, a, b, br, bc):
-    """Aggregates: the components of the intra-block edges ``(a, b)``."""
-    key, cbr, cbc, _ = _block_key(br, bc)
+def _best_shift(a, b, br, bc) -> tuple[int, int]:
+    """The offset (0 or 1 per axis) of the block lattice that keeps the most edges in blocks.
+
+    A coarse level's blocks should follow the map's own walls.  In a maze with
+    3-wide corridors and 1-wide walls (period 4) the ``4 x 4`` cell blocks of
+    the second aggregation either hold one maze cell each or straddle a wall
+    and split in two: on the 1024² maze of ``bench scale`` the unshifted lattice
+    gave 130,052 aggregates, the shifted one 65,025 (one per maze cell, which
+    then form a tree that elimination removes), and the solve took 0.67 s
+    instead of 1.23 s.  Fewer edges cut means fewer, better aggregates; on
+    maps without such a period the four offsets tie and nothing changes.
+    """
+    if a.size == 0:
+        return (0, 0)
+    best, score = (0, 0), -1
+    ra, rb_, ca, cb = br[a], br[b], bc[a], bc[b]
+    for sr in (0, 1):
+        same_r = ((ra + sr) >> AGG_SHIFT) == ((rb_ + sr) >> AGG_SHIFT)
+        for sc in (0, 1):
+            same = same_r & (((ca + sc) >> AGG_SHIFT) == ((cb + sc) >> AGG_SHIFT))
+            k = int(np.count_nonzero(same))
+            if k > score:
+                best, score = (sr, sc), k
+    return best
+
+
+def _block_components(n, a, b, br, bc, shift=(0, 0)):
+    """Aggregates: the components of the intra-block edges ``(a, b)``.
+
+    The blocks are those of the lattice offset by ``shift`` (see :func:`_best_shift`).
+    """
+    key, cbr, cbc, _ = _block_key(br, bc, shift)
     intra = key[a] == key[b]
     del key
     ia, ib = a[intra], b[intra]
@@ -1077,7 +1108,7 @@ def _aggregate_rb(lv: _Smooth, a, b, br, bc, cells: bool):
     if cells:
         nc, agg, nbr_, nbc_ = _cell_blocks(n, br, bc)
     else:
-        nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc)
+        nc, agg, nbr_, nbc_ = _block_components(n, a, b, br, bc, _best_shift(a, b, br, bc))
     lv.agg = agg
     m2 = _galerkin_rb(lv, nc)
     ra = agg[nr:][m2.rows()]

@@ -242,6 +242,8 @@ def _coloring(n, a, b, br, bc) -> np.ndarray:
     first_fit = n == 0 or int(deg.max()) < 62
     color = np.full(n, -1, dtype=np.int64)
     used = np.zeros(n, dtype=np.int64)      # bit c set: a coloured neighbour has colour c
+    # directed edges between uncoloured nodes only: each round drops the edges of its
+    # winners, so a round costs what is left of the graph, not all of it
     aa, bb = np.concatenate([a, b]), np.concatenate([b, a])
     c = 0
     while True:
@@ -249,18 +251,18 @@ def _coloring(n, a, b, br, bc) -> np.ndarray:
         if not un.any():
             return color.astype(np.int32)
         win = un.copy()
-        both = un[a] & un[b]
-        ea, eb = a[both], b[both]
-        win[np.where(prio[ea] < prio[eb], ea, eb)] = False
+        win[aa[prio[aa] < prio[bb]]] = False     # a node loses to a higher neighbour
         wi = np.flatnonzero(win)
         if first_fit:
             free = ~used[wi]
             color[wi] = np.log2((free & -free).astype(np.float64)).astype(np.int64)
-            e = win[aa] & (color[bb] < 0)
+            e = win[aa]                           # a winner's uncoloured neighbours
             np.bitwise_or.at(used, bb[e], np.left_shift(1, color[aa[e]]))
         else:  # pragma: no cover - degree >= 62 never happens on grid graphs
             color[wi] = c
             c += 1
+        keep = ~(win[aa] | win[bb])
+        aa, bb = aa[keep], bb[keep]
 
 
 @dataclass(eq=False)

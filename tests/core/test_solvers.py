@@ -266,3 +266,38 @@ def test_mam_rate_is_independent_of_the_grid(size):
         res.append(relative_residual(g.edges, f, x))
     rate = (res[-1] / res[0]) ** (1.0 / (len(res) - 1))
     assert rate < 0.3, rate
+
+
+def _gauss_seidel_loop(a, b, x, order):
+    """Textbook Gauss-Seidel, one node at a time in ``order`` (a plain loop)."""
+    a = a.toarray()
+    x = x.copy()
+    for i in order:
+        x[i] += (b[i] - a[i] @ x) / a[i, i]
+    return x
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_mam_sweeps_are_gauss_seidel(reverse):
+    """The fused sweeps of every MAM grid against the node-by-node loop."""
+    from fluidplan.core.solvers.mam import build_mam
+
+    g = grid_graph(generate.fig1(32))
+    h = build_mam(g.rows, g.cols, g.edges, exact_coarse=False)
+    rng = np.random.default_rng(1)
+    for k, lv in enumerate(h.levels):
+        a = -lv.neg_a.scipy()
+        b, x = rng.standard_normal(lv.n), rng.standard_normal(lv.n)
+        if lv.lu is None:    # red-black: any order within a colour; colours in turn
+            colours = [range(int(lv.bounds[c]), int(lv.bounds[c + 1]))
+                       for c in range(len(lv.bounds) - 1)]
+            order = [i for c in (colours[::-1] if reverse else colours) for i in c]
+            # one colour has no coupling inside it
+            red = a[:lv.bounds[1], :lv.bounds[1]].toarray()
+            assert np.count_nonzero(red - np.diag(np.diag(red))) == 0
+        else:
+            order = range(lv.n - 1, -1, -1) if reverse else range(lv.n)
+        want = _gauss_seidel_loop(a, b, x, order)
+        got = x.copy()
+        lv.sweep(b, got, reverse=reverse)
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=f"grid {k}")

@@ -186,7 +186,7 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
     from .mam import build_mam
 
     h = build_mam(rows, cols, edges, levels=levels, sweeps=sweeps)
-    a = h.levels[0].a
+    a = h.a
     nf = max(float(np.linalg.norm(f)), 1e-300)
     x = np.zeros_like(f)
     upd = math.inf
@@ -205,7 +205,7 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
                 callback(it, res)
             if res < tol:
                 break
-    info = {"levels": len(h.levels), "sizes": [lv.a.shape[0] for lv in h.levels],
+    info = {"levels": len(h.levels), "sizes": [lv.n for lv in h.levels],
             "kinds": ["smoothed-aggregation"] * (len(h.levels) - 1) + ["direct"]}
     return x, it, upd, info
 

@@ -11,16 +11,24 @@ grid the coarse grids must respect walls (DESIGN-NOTES §2), so:
   bilinear-like interpolation of geometric multigrid, and it only ever
   spreads along edges of the free-cell graph, so nothing leaks through a wall;
 * coarse operators are Galerkin products ``Pᵀ A P``;
-* relaxation is symmetric Gauss-Seidel in a multicolour order (red-black on
-  the fine grid), three sweeps down and three up;
+* relaxation is Gauss-Seidel, three sweeps down and three (in reverse order)
+  up: red-black on the fine grid, lexicographic on the coarse grids, where a
+  sweep is one sparse triangular solve ``(D + L) x' = b - U x`` (SuperLU on
+  the triangle itself, so no fill and no colouring);
 * Ω8h is solved exactly.  The seed relaxes its coarser grids "1 to 4 times
   depending on the convergence rate"; relaxing Ω8h only makes the cycle's
-  rate depend on M (measured on the Figure 1 room: 0.20, 0.62, 0.88 per cycle
-  at M = 64, 128, 256), while the exact solve gives 0.13 at every M
+  rate depend on M (measured on the Figure 1 room: 0.19, 0.58, 0.80 per cycle
+  at M = 64, 128, 256), while the exact solve gives 0.10 at every M
   (``exact_coarse=False`` restores the relaxation).
 
 Used as a plain iteration with the seed's stopping test (Eq. 26-27); the
 product's default solver is the K-cycle of :mod:`.multigrid`.
+
+Cost.  Table I's grids are small (3,072 free cells at M = 64), so a call's
+fixed cost counts as much as its arithmetic: a coarse sweep is two compiled
+calls, products go straight to scipy's ``csr_matvec`` (``y += A x``), and no
+coarse grid is coloured (first-fit colouring of the dense smoothed-aggregation
+stencils took 2-4 ms per grid and gave 9-23 colours, i.e. as many calls per sweep).
 """
 
 from __future__ import annotations
@@ -30,59 +38,85 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import splu
 
 from ..laplacian import edge_laplacian
+from .multigrid import _Csr
 
 __all__ = ["MAMHierarchy", "build_mam"]
 
 OMEGA_P = 2.0 / 3.0   # damping of the Jacobi step that smooths the interpolation
 
 
-def _colors(a: sp.csr_matrix) -> np.ndarray:
-    """A proper colouring of the graph of ``a`` (Jones-Plassmann, deterministic)."""
-    n = a.shape[0]
-    coo = sp.triu(a, k=1).tocoo()
-    i, j = coo.row, coo.col
-    prio = (np.arange(n, dtype=np.uint64) * np.uint64(2654435761)) % np.uint64(4294967291)
-    color = np.full(n, -1, dtype=np.int64)
-    c = 0
-    while (color < 0).any():
-        un = color < 0
-        win = un.copy()
-        both = un[i] & un[j]
-        ei, ej = i[both], j[both]
-        win[np.where(prio[ei] < prio[ej], ei, ej)] = False
-        color[win] = c
-        c += 1
-    return color
+def _raw(m: sp.csr_matrix, factor: float = 1.0) -> _Csr:
+    m = m.tocsr()
+    return _Csr(m.shape[0], m.shape[1], m.indptr, m.indices, m.data * factor)
 
 
 @dataclass(eq=False)
 class _Level:
-    a: sp.csr_matrix
-    diag: np.ndarray
-    blocks: list            # per colour: (index array, row slab of a)
-    p: sp.csr_matrix | None = None
-    r: sp.csr_matrix | None = None
+    """One grid.  Relaxation is Gauss-Seidel: red-black on the fine grid (its nodes
+    numbered red first: ``bounds``), lexicographic on the coarse grids (``lu``)."""
+
+    n: int
+    neg_a: _Csr                 # -A (so that ``r = b; neg_a.addmul(x, r)`` is ``b - A x``)
+    invd: np.ndarray
+    bounds: np.ndarray | None = None    # red-black: colour k is [bounds[k], bounds[k + 1])
+    slabs: list | None = None           # red-black: the rows of -A of each colour
+    lu: object = None                   # lexicographic: D + L, factored (no fill)
+    neg_upper: _Csr | None = None       # lexicographic: -U (strictly upper part)
+    neg_lower: _Csr | None = None       # lexicographic: -L (strictly lower part)
+    p: _Csr | None = None       # interpolation from the next level
+    r: _Csr | None = None       # restriction Pᵀ
 
     def sweep(self, b: np.ndarray, x: np.ndarray, reverse: bool = False) -> None:
-        order = reversed(self.blocks) if reverse else self.blocks
-        for idx, slab in order:
-            # x_i <- x_i + (b_i - (A x)_i) / a_ii, one colour (no coupling inside it)
-            x[idx] += (b[idx] - slab @ x) / self.diag[idx]
+        """One Gauss-Seidel sweep, in place (backward: the reverse order)."""
+        if self.lu is not None:
+            # forward: (D + L) x' = b - U x;  backward: (D + U) x' = b - L x, D + U = (D + L)ᵀ
+            t = b.copy()
+            (self.neg_lower if reverse else self.neg_upper).addmul(x, t)
+            x[:] = self.lu.solve(t, trans="T" if reverse else "N")
+            return
+        ncol = len(self.slabs)
+        for k in (range(ncol - 1, -1, -1) if reverse else range(ncol)):
+            lo, hi = self.bounds[k], self.bounds[k + 1]
+            t = b[lo:hi].copy()
+            self.slabs[k].addmul(x, t)          # (b - A x) on colour k (no coupling inside)
+            t *= self.invd[lo:hi]
+            x[lo:hi] += t
+
+    def residual(self, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        r = b.copy()
+        self.neg_a.addmul(x, r)
+        return r
 
 
-def _level(a: sp.csr_matrix, color: np.ndarray | None = None) -> _Level:
-    a = a.tocsr()
-    diag = a.diagonal().copy()
-    diag[diag == 0] = 1.0
-    if color is None:
-        color = _colors(a)
-    blocks = []
-    for c in range(int(color.max()) + 1):
-        idx = np.flatnonzero(color == c)
-        blocks.append((idx, a[idx]))
-    return _Level(a=a, diag=diag, blocks=blocks)
+def _diagonal(a: sp.csr_matrix) -> np.ndarray:
+    d = a.diagonal().copy()
+    d[d == 0] = 1.0       # an isolated node (a zero row): relax it as if d = 1
+    return d
+
+
+def _red_black_level(a: sp.csr_matrix, red: np.ndarray) -> tuple[_Level, np.ndarray]:
+    """The fine grid numbered red first; returns the level and its order."""
+    order = np.concatenate([np.flatnonzero(red), np.flatnonzero(~red)])
+    a = a[order][:, order].tocsr()
+    nr = int(red.sum())
+    bounds = np.array([0, nr, a.shape[0]], dtype=np.int64)
+    slabs = [_raw(a[:nr], -1.0), _raw(a[nr:], -1.0)]
+    return _Level(n=a.shape[0], neg_a=_raw(a, -1.0), invd=1.0 / _diagonal(a), bounds=bounds,
+                  slabs=slabs), order
+
+
+def _lexicographic_level(a: sp.csr_matrix) -> _Level:
+    """A coarse grid relaxed in its own node order, a sweep being one triangular solve."""
+    d = _diagonal(a)
+    strict_lower = sp.tril(a, k=-1)
+    # no pivoting and no reordering: a triangular matrix factors with no fill
+    lu = splu((strict_lower + sp.diags(d)).tocsc(), permc_spec="NATURAL",
+              diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    return _Level(n=a.shape[0], neg_a=_raw(a, -1.0), invd=1.0 / d, lu=lu,
+                  neg_upper=_raw(sp.triu(a, k=1), -1.0), neg_lower=_raw(strict_lower, -1.0))
 
 
 def _tentative(rows, cols, a: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
@@ -104,28 +138,33 @@ def _tentative(rows, cols, a: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray,
 @dataclass(eq=False)
 class MAMHierarchy:
     levels: list
+    perm: np.ndarray              # fine level: the original node of each level-order node
+    a: sp.csr_matrix              # the fine operator, original order
     sweeps: int = 3
     coarse_lu: object = None      # exact solve of Ω8h (node 0 pinned), or None to relax it
 
-    def cycle(self, b: np.ndarray, x: np.ndarray, k: int = 0) -> np.ndarray:
-        """One V-cycle h -> 2h -> 4h -> 8h -> 4h -> 2h -> h from ``x`` (returns new x)."""
+    def cycle(self, b: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """One V-cycle h -> 2h -> 4h -> 8h -> 4h -> 2h -> h from ``x`` (returns the new x)."""
+        xl = x[self.perm]
+        self._cycle(0, b[self.perm], xl)
+        out = np.empty_like(xl)
+        out[self.perm] = xl
+        return out
+
+    def _cycle(self, k: int, b: np.ndarray, x: np.ndarray) -> None:
         lv = self.levels[k]
+        if k + 1 == len(self.levels) and self.coarse_lu is not None:
+            x[0] = 0.0
+            x[1:] = self.coarse_lu.solve(b[1:])
+            return
         for _ in range(self.sweeps):
             lv.sweep(b, x)
         if k + 1 < len(self.levels):
-            r = b - lv.a @ x
-            rc = lv.r @ r
-            ec = self.cycle(rc, np.zeros(rc.size), k + 1)
-            x += lv.p @ ec
-            for _ in range(self.sweeps):
-                lv.sweep(b, x, reverse=True)
-        elif self.coarse_lu is not None:
-            x[:] = 0.0
-            x[1:] = self.coarse_lu.solve(b[1:])
-        else:
-            for _ in range(self.sweeps):     # relax the coarsest grid, too
-                lv.sweep(b, x, reverse=True)
-        return x
+            ec = np.zeros(self.levels[k + 1].n)
+            self._cycle(k + 1, lv.r.matmul(lv.residual(b, x)), ec)
+            lv.p.addmul(ec, x)
+        for _ in range(self.sweeps):
+            lv.sweep(b, x, reverse=True)
 
 
 def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: int = 4,
@@ -133,21 +172,26 @@ def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: 
     """The seed's multigrid on the 4-connected free-cell graph ``(rows, cols, edges)``."""
     n = int(rows.size)
     a = edge_laplacian(n, edges[:, 0], edges[:, 1])
-    out = [_level(a, ((rows + cols) & 1).astype(np.int64))]   # red-black on the fine grid
+    mats, ps = [a], []
     r, c = rows.astype(np.int64), cols.astype(np.int64)
-    while len(out) < levels and a.shape[0] > 4:
+    while len(mats) < levels and a.shape[0] > 4:
         pt, r, c = _tentative(r, c, a)
-        dinv = sp.diags(1.0 / out[-1].diag)
-        p = (pt - OMEGA_P * (dinv @ (a @ pt))).tocsr()     # smoothed aggregation
-        ac = (p.T @ a @ p).tocsr()                         # Galerkin
-        ac.eliminate_zeros()
-        out[-1].p = p
-        out[-1].r = p.T.tocsr()
-        a = ac
-        out.append(_level(a))
+        p = (pt - OMEGA_P * (sp.diags(1.0 / _diagonal(a)) @ (a @ pt))).tocsr()   # smoothed agg.
+        a = (p.T @ a @ p).tocsr()                                         # Galerkin
+        a.eliminate_zeros()
+        ps.append(p)
+        mats.append(a)
+    exact = exact_coarse and len(mats) > 1 and mats[-1].shape[0] > 1
+    top, order = _red_black_level(mats[0], ((rows + cols) & 1) == 0)
+    out = [top] + [_lexicographic_level(m) for m in mats[1:len(mats) - exact]]
+    if exact:           # Ω8h is solved, not relaxed
+        out.append(_Level(n=mats[-1].shape[0], neg_a=_raw(mats[-1], -1.0),
+                          invd=1.0 / _diagonal(mats[-1])))
+    for k, p in enumerate(ps):
+        pk = (p[order] if k == 0 else p).tocsr()
+        out[k].p = _raw(pk)
+        out[k].r = _raw(pk.T.tocsr())
     lu = None
-    if exact_coarse and len(out) > 1 and a.shape[0] > 1:
-        from scipy.sparse.linalg import splu
-
-        lu = splu(a[1:, 1:].tocsc())
-    return MAMHierarchy(levels=out, sweeps=sweeps, coarse_lu=lu)
+    if exact:
+        lu = splu(mats[-1][1:, 1:].tocsc())
+    return MAMHierarchy(levels=out, perm=order, a=mats[0], sweeps=sweeps, coarse_lu=lu)

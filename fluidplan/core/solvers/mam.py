@@ -110,29 +110,47 @@ def _red_black_level(a: sp.csr_matrix, red: np.ndarray) -> tuple[_Level, np.ndar
 
 def _lexicographic_level(a: sp.csr_matrix) -> _Level:
     """A coarse grid relaxed in its own node order, a sweep being one triangular solve."""
+    n = a.shape[0]
     d = _diagonal(a)
-    strict_lower = sp.tril(a, k=-1)
-    # no pivoting and no reordering: a triangular matrix factors with no fill
-    lu = splu((strict_lower + sp.diags(d)).tocsc(), permc_spec="NATURAL",
-              diag_pivot_thresh=0.0, options={"SymmetricMode": True})
-    return _Level(n=a.shape[0], neg_a=_raw(a, -1.0), invd=1.0 / d, lu=lu,
-                  neg_upper=_raw(sp.triu(a, k=1), -1.0), neg_lower=_raw(strict_lower, -1.0))
+    rows = np.repeat(np.arange(n, dtype=a.indices.dtype), np.diff(a.indptr))
+    cols, vals = a.indices, a.data
+    lo, up = cols < rows, cols > rows
+    neg_lower = _Csr.from_coo(n, n, rows[lo], cols[lo], -vals[lo])
+    neg_upper = _Csr.from_coo(n, n, rows[up], cols[up], -vals[up])
+    # D + U in CSR is (D + U)ᵀ = D + L in CSC (A is symmetric); SuperLU on the triangle
+    # itself, natural order and no pivoting, factors it with no fill
+    diag = np.arange(n, dtype=rows.dtype)
+    du = _Csr.from_coo(n, n, np.concatenate([rows[up], diag]), np.concatenate([cols[up], diag]),
+                       np.concatenate([vals[up], d]), merge=True)
+    lower = sp.csc_matrix((du.data, du.indices, du.indptr), shape=(n, n))
+    lu = splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0,
+              options={"SymmetricMode": True})
+    return _Level(n=n, neg_a=_raw(a, -1.0), invd=1.0 / d, lu=lu, neg_upper=neg_upper,
+                  neg_lower=neg_lower)
 
 
 def _tentative(rows, cols, a: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray, np.ndarray]:
     """Aggregates: connected components inside 2 x 2 blocks; returns P_tent and coarse cells."""
     n = rows.size
     key = (rows // 2) * (int(cols.max()) // 2 + 1) + cols // 2
-    coo = a.tocoo()
-    off = (coo.row != coo.col) & (key[coo.row] == key[coo.col])
-    g = sp.csr_matrix((np.ones(int(off.sum())), (coo.row[off], coo.col[off])), shape=(n, n))
+    r = np.repeat(np.arange(n, dtype=a.indices.dtype), np.diff(a.indptr))
+    c = a.indices
+    inside = (r != c) & (key[r] == key[c])
+    g = _Csr.from_coo(n, n, r[inside], c[inside], np.ones(int(inside.sum()))).scipy()
     nc, agg = connected_components(g, directed=False)
-    pt = sp.csr_matrix((np.ones(n), (np.arange(n), agg)), shape=(n, nc))
+    pt = sp.csr_matrix((np.ones(n), agg, np.arange(n + 1)), shape=(n, nc))
     crow = np.zeros(nc, dtype=np.int64)
     ccol = np.zeros(nc, dtype=np.int64)
     crow[agg] = rows // 2
     ccol[agg] = cols // 2
     return pt, crow, ccol
+
+
+def _smoothed(a: sp.csr_matrix, pt: sp.csr_matrix) -> sp.csr_matrix:
+    """``P = (I - ω D⁻¹ A) P_tent``: one damped Jacobi step on the tentative interpolation."""
+    ap = (a @ pt).tocsr()
+    ap.data *= np.repeat(-OMEGA_P / _diagonal(a), np.diff(ap.indptr))
+    return (pt + ap).tocsr()
 
 
 @dataclass(eq=False)
@@ -176,8 +194,8 @@ def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: 
     r, c = rows.astype(np.int64), cols.astype(np.int64)
     while len(mats) < levels and a.shape[0] > 4:
         pt, r, c = _tentative(r, c, a)
-        p = (pt - OMEGA_P * (sp.diags(1.0 / _diagonal(a)) @ (a @ pt))).tocsr()   # smoothed agg.
-        a = (p.T @ a @ p).tocsr()                                         # Galerkin
+        p = _smoothed(a, pt)                  # smoothed aggregation
+        a = (p.T @ (a @ p)).tocsr()           # Galerkin
         a.eliminate_zeros()
         ps.append(p)
         mats.append(a)

@@ -12,6 +12,7 @@ point source model, S+ near the top-left corner and S- near the bottom-right.
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -71,12 +72,35 @@ def _attempt(pot) -> dict:
             "fell_back": pot.info["solver"] != first["solver"]}
 
 
-def _one(problem: Problem, options: SolverOptions, repeat: int, budget: float) -> dict:
-    pot, secs, _ = measure(lambda: solve_potential(problem, solver=options), repeat=repeat,
-                           budget=budget, memory=False)
-    out = _attempt(pot)
-    out["seconds"] = secs if not out["fell_back"] else None
+def _pair(problem: Problem, options: tuple[SolverOptions, SolverOptions], repeat: int,
+          log: Log, label: str) -> list[dict]:
+    """GSO and MAM run alternately ``repeat`` times; each keeps its fastest run.
+
+    Alternating makes both see the same drift of load on a shared machine.
+    """
+    best = [None, None]
+    secs = [math.inf, math.inf]
+    for i in range(repeat):
+        for k, (name, opts) in enumerate(zip(("GSO", "MAM"), options, strict=True)):
+            if i == 0:
+                log(f"table1: {label}: {name}")
+            pot, dt, _ = measure(lambda opts=opts: solve_potential(problem, solver=opts),
+                                 memory=False)
+            if dt < secs[k]:
+                best[k], secs[k] = pot, dt
+    out = []
+    for pot, dt in zip(best, secs, strict=True):
+        row = _attempt(pot)
+        row["seconds"] = dt if not row["fell_back"] else None
+        out.append(row)
     return out
+
+
+def _repeats(m: int, quick: bool) -> int:
+    """Runs per solver: a 64² solve takes ~10 ms, where one disturbed run is most of it."""
+    if quick:
+        return 1
+    return 9 if m <= 128 else 3
 
 
 def run(*, sizes=SIZES, mus=MUS, quick: bool = False, log: Log | None = None) -> Section:
@@ -84,17 +108,15 @@ def run(*, sizes=SIZES, mus=MUS, quick: bool = False, log: Log | None = None) ->
     t_start = time.perf_counter()
     if quick:
         sizes, mus = (32,), (1e-3,)
-    repeat, budget = (1, 0.0) if quick else (3, 6.0)
     rows = []
     for m in sizes:
         problem = fig1_problem(m)
         for mu in mus:
-            log(f"table1: M={m} mu={mu:g}: GSO")
-            gso = _one(problem, SolverOptions(method="sor", stop="update", mu=mu),
-                       repeat, budget)
-            log(f"table1: M={m} mu={mu:g}: MAM")
-            mam = _one(problem, SolverOptions(method="mam", levels=4, stop="update", mu=mu,
-                                              max_iter=MAM_MAX_ITER), repeat, budget)
+            gso, mam = _pair(problem, (
+                SolverOptions(method="sor", stop="update", mu=mu),
+                SolverOptions(method="mam", levels=4, stop="update", mu=mu,
+                              max_iter=MAM_MAX_ITER)), _repeats(m, quick), log,
+                f"M={m} mu={mu:g}")
             paper = PAPER.get((m, mu))
             row = {
                 "M": m, "mu": mu,
@@ -137,7 +159,8 @@ def run(*, sizes=SIZES, mus=MUS, quick: bool = False, log: Log | None = None) ->
         f"mu=µ, max_iter={MAM_MAX_ITER})`; both stop on Eq. (27), ||φ^(k+1) - φ^k|| < µ.",
         "I.N counts finest-level iterations (MAM: cycles), as the paper's table does. "
         "'resid' is the relative residual ||b - Aφ||/||b|| each run actually reached.",
-        "Seconds are best of up to 3 runs on this machine; the paper's are on a 1998 SGI. "
+        "Seconds are the best of 9 runs (M ≤ 128) or 3 (M = 256), GSO and MAM taking "
+        "turns run by run, on this machine; the paper's are on a 1998 SGI. "
         "Compare iteration counts and the speedup column, not seconds.",
         "µ is an absolute threshold on the update, so it depends on the scale of b "
         "(here b = 1 at S+ and S-); the paper does not give its b, so our iteration "

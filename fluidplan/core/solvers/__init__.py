@@ -66,12 +66,65 @@ class SolveInfo:
         }
 
 
+def _load_coo_matvec():
+    """scipy's compiled ``y += A x`` for a COO matrix, checked once; ``None`` if unusable.
+
+    Private scipy API, so the weighted ``bincount`` stays as the fallback.  On the
+    1024² forest (1.6M edges) the two directions of ``W x`` took 4 ms this way and
+    36 ms as two weighted bincounts.
+    """
+    try:
+        from scipy.sparse._sparsetools import coo_matvec
+
+        y = np.zeros(2)
+        coo_matvec(3, np.array([0, 1, 1], dtype=np.int32), np.array([1, 0, 1], dtype=np.int32),
+                   np.ones(3), np.array([2.0, 5.0]), y)
+        if y[0] == 5.0 and y[1] == 7.0:
+            return coo_matvec
+    except Exception:  # pragma: no cover - a changed private API
+        pass
+    return None  # pragma: no cover
+
+
+_COO_MATVEC = _load_coo_matvec()
+
+
+def neighbour_sums(edges: np.ndarray, n: int, vectors) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The degree of every node, and ``W v`` for each ``v`` (``W`` the 0/1 adjacency).
+
+    ``(W v)_i`` is the sum of ``v`` over the neighbours of ``i``, straight from the
+    edge list (each edge once, both directions counted): the independent check
+    of every solver, so no matrix of theirs is used.
+    """
+    a = np.ascontiguousarray(edges[:, 0])
+    b = np.ascontiguousarray(edges[:, 1])
+    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    if deg.size != n:
+        raise ValueError(f"an edge names node {deg.size - 1} of a {n}-node graph")
+    if a.size and min(int(a.min()), int(b.min())) < 0:
+        raise ValueError("an edge names a negative node")
+    out = []
+    fast = (_COO_MATVEC is not None and a.dtype == b.dtype
+            and a.dtype in (np.dtype(np.int32), np.dtype(np.int64)))
+    ones = np.ones(a.size) if fast else None
+    for v in vectors:
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        if fast:
+            y = np.zeros(n)
+            _COO_MATVEC(a.size, a, b, ones, v, y)
+            _COO_MATVEC(a.size, b, a, ones, v, y)
+        else:
+            y = np.bincount(a, weights=v[b], minlength=n)
+            y += np.bincount(b, weights=v[a], minlength=n)
+        out.append(y)
+    return deg, out
+
+
 def apply_operator(edges: np.ndarray, n: int, x: np.ndarray) -> np.ndarray:
     """``L x`` from the edge list (no matrix kept): ``deg x - W x`` (Eq. 10's 5-point stencil)."""
-    a, b = edges[:, 0], edges[:, 1]
-    y = (np.bincount(a, minlength=n) + np.bincount(b, minlength=n)) * x
-    y -= np.bincount(a, weights=x[b], minlength=n)
-    y -= np.bincount(b, weights=x[a], minlength=n)
+    deg, (wx,) = neighbour_sums(edges, n, [x])
+    y = deg * x
+    y -= wx
     return y
 
 
@@ -101,19 +154,13 @@ def residual_and_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> tuple
     nf = float(np.linalg.norm(f))
     if nf == 0.0:
         return 0.0, 0.0
-    n = f.size
-    a, b = edges[:, 0], edges[:, 1]
-    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    xa, xb = x[a], x[b]
+    ax = np.abs(x)
+    deg, (wx, wax) = neighbour_sums(edges, f.size, [x, ax])
     lx = deg * x
-    lx -= np.bincount(a, weights=xb, minlength=n)
-    lx -= np.bincount(b, weights=xa, minlength=n)
+    lx -= wx
     res = float(np.linalg.norm(f - lx)) / nf
-    np.abs(xa, out=xa)
-    np.abs(xb, out=xb)
-    bound = deg * np.abs(x)
-    bound += np.bincount(a, weights=xb, minlength=n)
-    bound += np.bincount(b, weights=xa, minlength=n)
+    bound = deg * ax
+    bound += wax
     bound += np.abs(f)
     return res, float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
 

@@ -258,7 +258,30 @@ def test_best_shift_keeps_the_most_edges_inside_blocks():
         return int(np.count_nonzero(key[a] == key[b]))
 
     best = mg._best_shift(a, b, br, bc)
-    assert inside(best) == max(inside((sr, sc)) for sr in (0, 1) for sc in (0, 1))
+    most = max(inside((sr, sc)) for sr in (0, 1) for sc in (0, 1))
+    if best == (0, 0):      # stays put unless another offset gains enough
+        assert most < mg.SHIFT_GAIN * inside((0, 0))
+    else:
+        assert inside(best) == most >= mg.SHIFT_GAIN * inside((0, 0))
+    # a lattice whose edges all cross the unshifted block boundaries moves
+    rows = np.array([1, 2, 3, 4], dtype=np.int32)
+    e = np.array([0, 2], dtype=np.int32), np.array([1, 3], dtype=np.int32)
+    assert mg._best_shift(*e, rows, np.zeros(4, dtype=np.int32))[0] == 1
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_colouring_is_proper(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 300))
+    a = rng.integers(0, n, 3 * n).astype(np.int32)
+    b = rng.integers(0, n, 3 * n).astype(np.int32)
+    keep = a != b
+    a, b = a[keep], b[keep]
+    color = mg._coloring(n, a, b, None, None)
+    assert color.shape == (n,) and color.min() >= 0
+    assert np.all(color[a] != color[b])
+    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
+    assert color.max() <= deg.max()          # first fit never needs more than max degree + 1
 
 
 def test_damaged_grid_graphs_take_the_graph_search():

@@ -988,6 +988,10 @@ def _block_key(br, bc, shift=(0, 0)):
     return key, cbr, cbc, height * width
 
 
+#: Shift the block lattice only if that keeps this much more of the edges inside blocks.
+SHIFT_GAIN = 1.05
+
+
 def _best_shift(a, b, br, bc) -> tuple[int, int]:
     """The offset (0 or 1 per axis) of the block lattice that keeps the most edges in blocks.
 
@@ -997,21 +1001,22 @@ def _best_shift(a, b, br, bc) -> tuple[int, int]:
     and split in two: on the 1024² maze of ``bench scale`` the unshifted lattice
     gave 130,052 aggregates, the shifted one 65,025 (one per maze cell, which
     then form a tree that elimination removes), and the solve took 0.67 s
-    instead of 1.23 s.  Fewer edges cut means fewer, better aggregates; on
-    maps without such a period the four offsets tie and nothing changes.
+    instead of 1.23 s; the shift kept twice the edges inside blocks.  On the
+    other generated families (512²) the four offsets differ by at most 2.4%,
+    so the lattice stays put unless an offset keeps :data:`SHIFT_GAIN` times
+    the edges of the unshifted one.
     """
     if a.size == 0:
         return (0, 0)
-    best, score = (0, 0), -1
     ra, rb_, ca, cb = br[a], br[b], bc[a], bc[b]
+    scores = {}
     for sr in (0, 1):
         same_r = ((ra + sr) >> AGG_SHIFT) == ((rb_ + sr) >> AGG_SHIFT)
         for sc in (0, 1):
             same = same_r & (((ca + sc) >> AGG_SHIFT) == ((cb + sc) >> AGG_SHIFT))
-            k = int(np.count_nonzero(same))
-            if k > score:
-                best, score = (sr, sc), k
-    return best
+            scores[(sr, sc)] = int(np.count_nonzero(same))
+    best = max(scores, key=lambda k: (scores[k], k == (0, 0)))
+    return best if scores[best] >= SHIFT_GAIN * scores[(0, 0)] else (0, 0)
 
 
 def _block_components(n, a, b, br, bc, shift=(0, 0)):

@@ -159,8 +159,10 @@ def run(*, sizes=SIZES, mus=MUS, quick: bool = False, log: Log | None = None) ->
         f"mu=µ, max_iter={MAM_MAX_ITER})`; both stop on Eq. (27), ||φ^(k+1) - φ^k|| < µ.",
         "I.N counts finest-level iterations (MAM: cycles), as the paper's table does. "
         "'resid' is the relative residual ||b - Aφ||/||b|| each run actually reached.",
-        "Seconds are the best of 9 runs (M ≤ 128) or 3 (M = 256), GSO and MAM taking "
-        "turns run by run, on this machine; the paper's are on a 1998 SGI. "
+        "Seconds are the best of "
+        + ", ".join(f"{_repeats(m, quick)} (M = {m})" for m in sizes)
+        + " runs, GSO and MAM taking turns run by run, on this machine; the paper's are "
+        "on a 1998 SGI. "
         "Compare iteration counts and the speedup column, not seconds.",
         "µ is an absolute threshold on the update, so it depends on the scale of b "
         "(here b = 1 at S+ and S-); the paper does not give its b, so our iteration "

@@ -292,9 +292,10 @@ def test_mam_sweeps_are_gauss_seidel(reverse):
             colours = [range(int(lv.bounds[c]), int(lv.bounds[c + 1]))
                        for c in range(len(lv.bounds) - 1)]
             order = [i for c in (colours[::-1] if reverse else colours) for i in c]
-            # one colour has no coupling inside it
-            red = a[:lv.bounds[1], :lv.bounds[1]].toarray()
-            assert np.count_nonzero(red - np.diag(np.diag(red))) == 0
+            # no colour has coupling inside it
+            for c in colours:
+                block = a[c.start:c.stop, c.start:c.stop].toarray()
+                assert np.count_nonzero(block - np.diag(np.diag(block))) == 0
         else:
             order = range(lv.n - 1, -1, -1) if reverse else range(lv.n)
         want = _gauss_seidel_loop(a, b, x, order)
@@ -308,7 +309,9 @@ def test_neighbour_sums_match_the_stencil(compiled, monkeypatch):
     """The residual check's ``L x`` (scipy's COO kernel, or bincounts) against array shifts."""
     import fluidplan.core.solvers as solvers
 
-    if not compiled:
+    if compiled:
+        assert solvers._COO_MATVEC is not None, "scipy's COO kernel did not load"
+    else:
         monkeypatch.setattr(solvers, "_COO_MATVEC", None)
     free = generate.caves(60, 70, seed=4)
     g = grid_graph(free)
@@ -323,5 +326,7 @@ def test_neighbour_sums_match_the_stencil(compiled, monkeypatch):
     for bad in (g.n, -1):
         e = g.edges.copy()
         e[5, 1] = bad
-        with pytest.raises(ValueError):
+        with pytest.raises(ValueError, match="names"):
             solvers.neighbour_sums(e, g.n, [x])
+    with pytest.raises(ValueError, match="one value per node"):
+        solvers.neighbour_sums(g.edges, g.n, [x[:-1]])

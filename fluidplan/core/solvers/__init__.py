@@ -98,17 +98,20 @@ def neighbour_sums(edges: np.ndarray, n: int, vectors) -> tuple[np.ndarray, list
     """
     a = np.ascontiguousarray(edges[:, 0])
     b = np.ascontiguousarray(edges[:, 1])
+    # the compiled kernel checks nothing: every index must name a node, every vector fit
+    if a.size:
+        lo, hi = min(int(a.min()), int(b.min())), max(int(a.max()), int(b.max()))
+        if lo < 0 or hi >= n:
+            raise ValueError(f"an edge names node {lo if lo < 0 else hi} of a {n}-node graph")
     deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    if deg.size != n:
-        raise ValueError(f"an edge names node {deg.size - 1} of a {n}-node graph")
-    if a.size and min(int(a.min()), int(b.min())) < 0:
-        raise ValueError("an edge names a negative node")
+    vectors = [np.ascontiguousarray(v, dtype=np.float64) for v in vectors]
+    if any(v.shape != (n,) for v in vectors):
+        raise ValueError(f"a vector does not have one value per node ({n})")
     out = []
     fast = (_COO_MATVEC is not None and a.dtype == b.dtype
             and a.dtype in (np.dtype(np.int32), np.dtype(np.int64)))
     ones = np.ones(a.size) if fast else None
     for v in vectors:
-        v = np.ascontiguousarray(v, dtype=np.float64)
         if fast:
             y = np.zeros(n)
             _COO_MATVEC(a.size, a, b, ones, v, y)
@@ -253,7 +256,8 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
             if res < tol:
                 break
     info = {"levels": len(h.levels), "sizes": [lv.n for lv in h.levels],
-            "kinds": ["smoothed-aggregation"] * (len(h.levels) - 1) + ["direct"]}
+            "kinds": ["smoothed-aggregation"] * (len(h.levels) - 1)
+            + ["direct" if h.coarse_lu is not None else "relaxed"]}
     return x, it, upd, info
 
 

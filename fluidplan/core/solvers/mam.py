@@ -71,6 +71,8 @@ class _Level:
 
     def sweep(self, b: np.ndarray, x: np.ndarray, reverse: bool = False) -> None:
         """One Gauss-Seidel sweep, in place (backward: the reverse order)."""
+        if self.lu is None and self.slabs is None:
+            raise RuntimeError("this grid is solved exactly, not relaxed")
         if self.lu is not None:
             # forward: (D + L) x' = b - U x;  backward: (D + U) x' = b - L x, D + U = (D + L)ᵀ
             t = b.copy()
@@ -117,7 +119,8 @@ def _lexicographic_level(a: sp.csr_matrix) -> _Level:
     lo, up = cols < rows, cols > rows
     neg_lower = _Csr.from_coo(n, n, rows[lo], cols[lo], -vals[lo])
     neg_upper = _Csr.from_coo(n, n, rows[up], cols[up], -vals[up])
-    # D + U in CSR is (D + U)ᵀ = D + L in CSC (A is symmetric); SuperLU on the triangle
+    # D + U in CSR is (D + U)ᵀ in CSC, which is D + L because A is symmetric (the Galerkin
+    # products are, to rounding: 2e-16 of the entries); SuperLU on the triangle
     # itself, natural order and no pivoting, factors it with no fill
     diag = np.arange(n, dtype=rows.dtype)
     du = _Csr.from_coo(n, n, np.concatenate([rows[up], diag]), np.concatenate([cols[up], diag]),

@@ -330,3 +330,24 @@ def test_neighbour_sums_match_the_stencil(compiled, monkeypatch):
             solvers.neighbour_sums(e, g.n, [x])
     with pytest.raises(ValueError, match="one value per node"):
         solvers.neighbour_sums(g.edges, g.n, [x[:-1]])
+
+
+@pytest.mark.parametrize("method", ["mam", "sor"])
+def test_a_residual_stalled_at_the_float64_floor_ends_the_iteration(method):
+    """With the tolerance below the floor the residual can never pass; the iteration stops
+    once it has stalled within twice the floor (not after max_iter: 2000 MAM cycles, 20000
+    SOR sweeps), and solve_system judges the result by its own rule."""
+    free = generate.rooms(48, 48, seed=1)
+    g = grid_graph(largest_component(free))
+    f = np.full(g.n, 1.0 / g.n)
+    f[0] -= 1.0
+    x, info = solve_system(g.rows, g.cols, g.edges, f,
+                           SolverOptions(method=method, tol=1e-30))
+    first = info.attempts[0]
+    assert first["solver"] == method
+    assert first["iterations"] < (100 if method == "mam" else 10000)
+    assert first["residual"] <= 2.0 * first["residual_floor"]
+    assert info.converged_by == "rounding floor"
+    assert info.residual <= info.residual_floor
+    if method == "mam":     # MAM's stall lies on the floor itself; SOR's may hand over
+        assert info.solver == "mam"

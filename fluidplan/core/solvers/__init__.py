@@ -168,6 +168,32 @@ def residual_and_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> tuple
     return res, float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
 
 
+class _Stall:
+    """Tells an iteration to stop once its residual has stalled at float64's floor.
+
+    Where the floor lies above the tolerance (large mazes: DESIGN-NOTES §3) the
+    residual can never pass the test, and the seed's MAM ran its 2000 cycles
+    (425 s on the 1024² maze) at 1.6e-10 under a floor of 2.4e-10.  After
+    ``patience`` checks without a 10% gain, the floor is computed (one pass);
+    within twice of it the iteration ends and :func:`solve_system` judges the
+    result, as it judges every solver's.
+    """
+
+    def __init__(self, edges, f, patience: int = 5):
+        self.edges, self.f, self.patience = edges, f, patience
+        self.best, self.since = math.inf, 0
+
+    def __call__(self, res: float, x: np.ndarray) -> bool:
+        if res < 0.9 * self.best:
+            self.best, self.since = res, 0
+            return False
+        self.since += 1
+        if self.since < self.patience:
+            return False
+        self.since = 0
+        return res <= 2.0 * residual_floor(self.edges, self.f, x)
+
+
 def _direct(edges, f):
     n = f.size
     if n == 1:
@@ -241,6 +267,7 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
     x = np.zeros_like(f)
     upd = math.inf
     it = 0
+    stalled = _Stall(edges, f)
     for it in range(1, maxiter + 1):
         old = x.copy()
         x = h.cycle(f, x)
@@ -253,7 +280,7 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
             res = float(np.linalg.norm(f - a @ x)) / nf
             if callback is not None:
                 callback(it, res)
-            if res < tol:
+            if res < tol or stalled(res, x):
                 break
     info = {"levels": len(h.levels), "sizes": [lv.n for lv in h.levels],
             "kinds": ["smoothed-aggregation"] * (len(h.levels) - 1)
@@ -304,7 +331,7 @@ def solve_system(rows, cols, edges, f, options: SolverOptions | None = None, *,
             x, iterations, _, upd = sor(
                 rows, cols, edges, f, omega=omega, tol=tol, maxiter=maxiter or 20000,
                 stop=options.stop, mu=options.mu or 1e-3, callback=callback,
-                residual=lambda v: relative_residual(edges, f, v))
+                residual=lambda v: relative_residual(edges, f, v), stalled=_Stall(edges, f))
         elif name == "mam":
             x, iterations, upd, info_levels = _mam(
                 rows, cols, edges, f, levels=options.levels or 4, sweeps=3, tol=tol,

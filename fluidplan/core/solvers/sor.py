@@ -25,10 +25,11 @@ def optimal_omega(height: int, width: int) -> float:
 
 def sor(rows, cols, edges, f, *, omega: float, tol: float, maxiter: int,
         stop: str = "residual", mu: float | None = None, residual_every: int = 10,
-        callback=None, residual=None):
+        callback=None, residual=None, stalled=None):
     """Red-black SOR for ``L φ = f``.
 
-    ``residual(x)`` computes the relative residual in the caller's node order.
+    ``residual(x)`` computes the relative residual in the caller's node order;
+    ``stalled(res, x)``, if given, may end the iteration early (residual stop only).
     Returns ``(x, iterations, relative residual, last update norm)``.
     """
     n = int(rows.size)
@@ -51,10 +52,11 @@ def sor(rows, cols, edges, f, *, omega: float, tol: float, maxiter: int,
             if upd < mu:                                # Eq. (27)
                 break
         elif it % residual_every == 0 or it == maxiter:
-            res = residual(x[inv])
+            xo = x[inv]
+            res = residual(xo)
             if callback is not None:
                 callback(it, res)
-            if res < tol:
+            if res < tol or (stalled is not None and stalled(res, xo)):
                 break
     x = x[inv]
     res = residual(x)

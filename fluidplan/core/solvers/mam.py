@@ -41,7 +41,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..laplacian import edge_laplacian
-from .multigrid import _Csr
+from .multigrid import _Csr, entry_rows
 
 __all__ = ["MAMHierarchy", "build_mam"]
 
@@ -114,7 +114,7 @@ def _lexicographic_level(a: sp.csr_matrix) -> _Level:
     """A coarse grid relaxed in its own node order, a sweep being one triangular solve."""
     n = a.shape[0]
     d = _diagonal(a)
-    rows = np.repeat(np.arange(n, dtype=a.indices.dtype), np.diff(a.indptr))
+    rows = entry_rows(a.indptr, a.indices.dtype)
     cols, vals = a.indices, a.data
     lo, up = cols < rows, cols > rows
     neg_lower = _Csr.from_coo(n, n, rows[lo], cols[lo], -vals[lo])
@@ -136,7 +136,7 @@ def _tentative(rows, cols, a: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray,
     """Aggregates: connected components inside 2 x 2 blocks; returns P_tent and coarse cells."""
     n = rows.size
     key = (rows // 2) * (int(cols.max()) // 2 + 1) + cols // 2
-    r = np.repeat(np.arange(n, dtype=a.indices.dtype), np.diff(a.indptr))
+    r = entry_rows(a.indptr, a.indices.dtype)
     c = a.indices
     inside = (r != c) & (key[r] == key[c])
     g = _Csr.from_coo(n, n, r[inside], c[inside], np.ones(int(inside.sum()))).scipy()

@@ -140,6 +140,11 @@ def _itype(size: int):
     return np.int32 if size < 2**31 - 1 else np.int64
 
 
+def entry_rows(indptr: np.ndarray, dtype) -> np.ndarray:
+    """The row of every stored entry of a CSR matrix with this ``indptr``."""
+    return np.repeat(np.arange(indptr.size - 1, dtype=dtype), np.diff(indptr))
+
+
 class _Csr:
     """A CSR matrix kept as raw arrays; :meth:`addmul` is ``y += A @ x`` in place."""
 
@@ -186,7 +191,7 @@ class _Csr:
 
     def rows(self) -> np.ndarray:
         """The row of every stored entry."""
-        return np.repeat(np.arange(self.m, dtype=self.indices.dtype), np.diff(self.indptr))
+        return entry_rows(self.indptr, self.indices.dtype)
 
     def remap_columns(self, inv: np.ndarray) -> None:
         """Renumber the columns: column ``j`` becomes ``inv[j]``."""

@@ -21,7 +21,7 @@ Everything goes through the public API (:func:`fluidplan.api.load_scenario`,
 :func:`fluidplan.io.render.render_overlay`), so the figures follow the
 product: when shaped-robot planning (seed §7) lands in ``Potential.plan``,
 Figs. 19-20 show its poses without a change here.  The maps are generated
-(:mod:`fluidplan.core.generate`) and bundled in ``maps/figures/``;
+(:mod:`fluidplan.gallery`) and bundled in ``maps/figures/``;
 ``--write-maps`` regenerates them (and so does any run that finds one
 missing).  The output is deterministic: the same code gives the same bytes.
 """
@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import gallery
 from .api import Potential, load_scenario, solve
-from .core import generate
 from .core.descent import REACHED
 from .io.render import (
     HALO_RGB,
@@ -76,10 +76,10 @@ def _s_bend(size: int) -> np.ndarray:
 
 #: The bundled maps: file name -> generator of the free mask (True = free).
 MAPS: dict[str, Callable[[], np.ndarray]] = {
-    "fig1.png": lambda: generate.fig1(64),
+    "fig1.png": lambda: gallery.fig1(64),
     "room.png": lambda: _room(64),
-    "rooms.png": lambda: generate.rooms(96, 96, room=22, door=5, wall=2, seed=3),
-    "forest.png": lambda: generate.forest(96, 96, density=0.12, radius=(3.0, 6.0), seed=4),
+    "rooms.png": lambda: gallery.rooms(96, 96, room=22, door=5, wall=2, seed=3),
+    "forest.png": lambda: gallery.forest(96, 96, density=0.12, radius=(3.0, 6.0), seed=4),
     "s_bend.png": lambda: _s_bend(80),
 }
 
@@ -147,7 +147,7 @@ def _overlapping_footprints(grid, paths) -> list[str]:
         for j in range(p.x.size):
             th = theta[j] if theta.size == p.x.size and np.isfinite(theta[j]) else 0.0
             poly = footprint(outline, p.x[j], p.y[j], th)
-            cells = generate.fill_polygon(grid.shape, poly)
+            cells = gallery.fill_polygon(grid.shape, poly)
             if (cells & ~grid.free).any():
                 bad.append(p.name)
                 break

@@ -17,7 +17,7 @@ import time
 import numpy as np
 from pits import pits  # scripts/pits.py, beside this script
 
-from fluidplan.core import generate
+from fluidplan import gallery
 from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.laplacian import apply_laplacian
 from fluidplan.core.potential import solve_potential
@@ -41,8 +41,8 @@ def main(sizes) -> int:
     print(f"{'family':<11} {'size':>5} {'free':>9} {'its':>4} {'residual':>9} "
           f"{'max |Lφ - e| / e':>17} {'pits':>5} {'s':>6}")
     for size in sizes:
-        for fam in sorted(generate.FAMILIES):
-            free = generate.FAMILIES[fam](size, size, 11)
+        for fam in sorted(gallery.FAMILIES):
+            free = gallery.FAMILIES[fam](size, size, 11)
             goal = middle_free_cell(free)
             t0 = time.perf_counter()
             pot = solve_potential(problem(free, goal))
@@ -55,7 +55,7 @@ def main(sizes) -> int:
             ok &= err <= 1e-3 and n_pits == 0
             print(f"{fam:<11} {size:>5} {int(free.sum()):>9,} {pot.info['iterations']:>4} "
                   f"{pot.info['residual']:>9.1e} {err:>17.2e} {n_pits:>5} {dt:>6.2f}")
-    free = generate.rooms(256, 256, seed=2)
+    free = gallery.rooms(256, 256, seed=2)
     cells = np.argwhere(free)
     goal = tuple(cells[10])
     starts = [cells[-5], cells[len(cells) // 2]]

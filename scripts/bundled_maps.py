@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from fluidplan.core import generate
+from fluidplan import gallery
 
 
 def save(free: np.ndarray, name: str) -> None:
@@ -22,13 +22,13 @@ def save(free: np.ndarray, name: str) -> None:
 def main() -> None:
     Path("maps").mkdir(exist_ok=True)
     # the seed's Figure 1: a closed room with three polygonal obstacles
-    save(generate.fig1(128), "fig1.png")
+    save(gallery.fig1(128), "fig1.png")
     # rooms with doors: a small building
-    save(generate.rooms(150, 200, room=24, door=4, wall=2, extra=0.3, seed=7), "rooms.png")
+    save(gallery.rooms(150, 200, room=24, door=4, wall=2, extra=0.3, seed=7), "rooms.png")
     # walls 3 thick with doors 6 wide: a 10 x 3 robot must turn to pass
-    save(generate.doors(120, 160, door=6, wall=3, seed=3), "narrow_door.png")
+    save(gallery.doors(120, 160, door=6, wall=3, seed=3), "narrow_door.png")
     # an L-shaped corridor 9 wide
-    save(generate.l_corridor(96, width=9), "l_corridor.png")
+    save(gallery.l_corridor(96, width=9), "l_corridor.png")
 
 
 if __name__ == "__main__":

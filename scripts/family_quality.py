@@ -19,9 +19,9 @@ from fluidplan.api import Potential, solve
 from fluidplan.bench import peers
 from fluidplan.bench.common import centre_cell
 from fluidplan.bench.quality import path_metrics
-from fluidplan.core.generate import FAMILIES, random_free_cells
 from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.problem import Endpoint, Problem
+from fluidplan.gallery import FAMILIES, random_free_cells
 
 METHODS = ("shortest", "sfm", "fdc", "streamline")
 

@@ -15,7 +15,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from fluidplan.core import generate  # noqa: E402
+from fluidplan import gallery  # noqa: E402
 from fluidplan.core.descent import plan  # noqa: E402
 from fluidplan.core.grid import Frame, OccupancyGrid  # noqa: E402
 from fluidplan.core.potential import solve_potential  # noqa: E402
@@ -35,7 +35,7 @@ SHAPES = {
 def maps():
     free = three_rooms()
     yield "three rooms, doors 6 wide in walls 3 thick", free, (60, 60), (12.0, 20.0, 90.0)
-    free = generate.l_corridor(96, width=9)
+    free = gallery.l_corridor(96, width=9)
     rows, cols = np.nonzero(free)
     top = (int(rows.min()) + 6, int(cols[rows == rows.min()].mean()))
     right = (int(rows[cols == cols.max()].mean()), int(cols.max()) - 6)

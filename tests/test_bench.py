@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fluidplan import gallery
 from fluidplan.bench import peers, quality
-from fluidplan.core import generate
 
 BUNDLED = Path(__file__).resolve().parents[1] / "benchmarks" / "movingai"
 HAVE_PYAMG = importlib.util.find_spec("pyamg") is not None
@@ -160,8 +160,8 @@ def test_every_bench_command_has_an_example(cli):
 # -- the peers themselves --------------------------------------------------------------------------
 
 def test_astar_and_dijkstra_agree_and_cut_no_corners():
-    free = generate.maze(31, 31, corridor=1, wall=1, seed=3) | generate.forest(31, 31, seed=2)
-    free = generate.keep_largest_region(free)
+    free = gallery.maze(31, 31, corridor=1, wall=1, seed=3) | gallery.forest(31, 31, seed=2)
+    free = gallery.keep_largest_region(free)
     cells = np.argwhere(free)
     goal = tuple(cells[len(cells) // 2])
     dist, pred, _, _ = peers.dijkstra_from(free, goal)
@@ -200,7 +200,7 @@ def test_pyamg_peer_solves_the_projected_system():
     pytest.importorskip("pyamg")
     from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 
-    free = generate.rooms(40, 40, seed=1)
+    free = gallery.rooms(40, 40, seed=1)
     g = grid_graph(free)
     A = laplacian_matrix(g).tocsr()
     b = np.full(g.n, 1.0 / g.n)

@@ -164,7 +164,7 @@ BIG = maps(max_side=24)
 
 @pytest.fixture()
 def generated_scenario(tmp_path):
-    from fluidplan.core.generate import rooms
+    from fluidplan.gallery import rooms
     from tests.conftest import save_map
 
     free = rooms(48, 64, room=12, door=3, seed=3)

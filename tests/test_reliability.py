@@ -939,7 +939,7 @@ def test_usage_errors_are_one_line(cli, room):
 
 @pytest.fixture(scope="module")
 def maze2048(tmp_path_factory):
-    from fluidplan.core.generate import maze
+    from fluidplan.gallery import maze
 
     folder = tmp_path_factory.mktemp("maze2048")
     free = maze(2048, 2048, corridor=3)

@@ -28,9 +28,9 @@ import time
 import numpy as np
 
 from ..api import Potential, solve
-from ..core.generate import FAMILIES, random_free_cells
 from ..core.grid import Frame, OccupancyGrid
 from ..core.problem import Endpoint, PlannerOptions, Problem
+from ..gallery import FAMILIES, random_free_cells
 from . import peers
 from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_png, workdir
 from .report import Column, Section, Table, Target

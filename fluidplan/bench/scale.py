@@ -40,8 +40,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.generate import FAMILIES
 from ..core.laplacian import grid_graph, laplacian_matrix
+from ..gallery import FAMILIES
 from . import peers
 from .common import (
     Log,
@@ -469,7 +469,7 @@ def _section(rows, sizes, families, quick) -> Section:
             None if quick else bool(r.get("converged")),
             "fluidplan bench scale --sizes 4096 --families forest"))
     intro = [
-        "Generated maps (`fluidplan.core.generate`, seed 1), goal at the free cell nearest "
+        "Generated maps (`fluidplan.gallery`, seed 1), goal at the free cell nearest "
         "the centre, distributed source (every free cell emits 1/n, the goal drains 1). "
         "fluidplan runs as the user runs it, `fluidplan solve MAP.png --goal C,R -o x.npz "
         "--json`, one subprocess per measurement; the peers run in this process on the "

@@ -6,7 +6,7 @@ its multigrid adaptive method (MAM: four grids, h -> 2h -> 4h -> 8h -> 4h ->
 2h -> h, three sweeps each) and stops both when ``||φ^{k+1} - φ^k|| < µ``
 (Eq. 26-27).  We run the same schedule: ``SolverOptions(method="sor",
 stop="update", mu=µ)`` for GSO and ``SolverOptions(method="mam", levels=4,
-stop="update", mu=µ)`` for MAM, on :func:`fluidplan.core.generate.fig1`,
+stop="update", mu=µ)`` for MAM, on :func:`fluidplan.gallery.fig1`,
 point source model, S+ near the top-left corner and S- near the bottom-right.
 """
 
@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from ..core.generate import fig1
 from ..core.grid import Frame, OccupancyGrid
 from ..core.potential import solve_potential
 from ..core.problem import Endpoint, Problem, SolverOptions
+from ..gallery import fig1
 from .common import Log, measure
 from .report import Column, Section, Table, Target
 

@@ -222,7 +222,7 @@ def scale_cmd(sizes, families, fam2048, fam4096, sor_max, sa_max, peer_max, dire
     """Solve time, iterations, residual and peak memory as maps grow, against pyamg,
     scipy's direct solver and scipy's Dijkstra."""
     from ..bench import scale
-    from ..core.generate import FAMILIES
+    from ..gallery import FAMILIES
 
     sizes = _ints(sizes, "--sizes") or scale.SIZES
     if any(s < 8 for s in sizes):
@@ -314,7 +314,7 @@ Examples:
 def reuse_cmd(family, size, ks, pks, astar_budget, as_json, markdown, quick, quiet):
     """One solve serving K starts, against K A* queries and one Dijkstra + K paths."""
     from ..bench import reuse
-    from ..core.generate import FAMILIES
+    from ..gallery import FAMILIES
 
     _names(family, "--family", tuple(FAMILIES))
     ks = _ints(ks, "--starts") or reuse.KS

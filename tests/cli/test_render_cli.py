@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from fluidplan import gallery
 from fluidplan.cli.main import main
-from fluidplan.core import generate
 
 
 def run_cli(argv, capsys):
@@ -241,8 +241,8 @@ def test_a_real_process_renders(work, tmp_path):
 
 
 def test_generated_maps_render_too(tmp_path, capsys):
-    _map_png(tmp_path / "maze.png", generate.maze(41, 41, corridor=3, wall=1, seed=1))
-    free = generate.maze(41, 41, corridor=3, wall=1, seed=1)
+    _map_png(tmp_path / "maze.png", gallery.maze(41, 41, corridor=3, wall=1, seed=1))
+    free = gallery.maze(41, 41, corridor=3, wall=1, seed=1)
     r, c = np.argwhere(free)[0]
     code, _, err = run_cli(["solve", tmp_path / "maze.png", "--goal", f"{c},{r}",
                             "-o", tmp_path / "m.npz", "-q"], capsys)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fluidplan.core import generate
+from fluidplan import gallery
 from fluidplan.core.descent import (
     REACHED,
     START_BLOCKED,
@@ -70,7 +70,7 @@ def test_diagonal_steps_never_cut_corners():
 
 
 def test_sfm_descends_strictly_property_4():
-    free = generate.caves(64, 64, seed=3)
+    free = gallery.caves(64, 64, seed=3)
     goal = tuple(np.argwhere(free)[100])
     pot = solved(free, goal)
     f = DescentField(pot.phi, [goal])
@@ -134,7 +134,7 @@ def test_escape_from_a_flat_plateau():
 
 def test_point_model_dead_ends_are_escaped_not_stuck():
     # 1-wide dead-end corridors are exactly flat in the point model (DESIGN-NOTES §3)
-    free = generate.maze(41, 41, corridor=1, wall=1, seed=2)
+    free = gallery.maze(41, 41, corridor=1, wall=1, seed=2)
     cells = np.argwhere(free)
     goal, src = tuple(cells[0]), cells[-1]
     grid = OccupancyGrid.from_free(free)
@@ -162,7 +162,7 @@ def test_statuses_for_bad_starts():
 
 
 def test_batch_equals_one_by_one():
-    free = generate.rooms(96, 96, seed=4)
+    free = gallery.rooms(96, 96, seed=4)
     pot = solved(free, tuple(np.argwhere(free)[50]))
     starts = [(float(c), float(r)) for r, c in np.argwhere(free)[::400]]
     batch = plan(pot, starts)
@@ -174,11 +174,11 @@ def test_batch_equals_one_by_one():
 
 # -- quality on generated families (the thresholds, for the default method) --------------
 
-@pytest.fixture(scope="module", params=sorted(generate.FAMILIES))
+@pytest.fixture(scope="module", params=sorted(gallery.FAMILIES))
 def family_case(request):
     name = request.param
-    free = generate.FAMILIES[name](160, 160, 21)
-    rows, cols = generate.random_free_cells(free, 121, seed=5)
+    free = gallery.FAMILIES[name](160, 160, 21)
+    rows, cols = gallery.random_free_cells(free, 121, seed=5)
     goal = (int(rows[0]), int(cols[0]))
     starts = [(float(c), float(r)) for r, c in zip(rows[1:], cols[1:], strict=True)]
     return name, free, goal, starts, solved(free, goal), octile_distances(free, goal)

@@ -6,8 +6,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy import ndimage
 
-from fluidplan.core.generate import FAMILIES
 from fluidplan.core.grid import is_union_of_regions, label_regions
+from fluidplan.gallery import FAMILIES
 
 grids = st.tuples(st.integers(1, 14), st.integers(1, 14)).flatmap(
     lambda s: arrays(np.bool_, s, elements=st.booleans()))

@@ -13,17 +13,17 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from fluidplan.core import generate
+from fluidplan import gallery
 from fluidplan.core.grid import label_regions
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual
 
-FAMILIES = sorted(generate.FAMILIES)
+FAMILIES = sorted(gallery.FAMILIES)
 
 
 def graph(family, size=96, seed=3):
-    return grid_graph(generate.FAMILIES[family](size, size, seed))
+    return grid_graph(gallery.FAMILIES[family](size, size, seed))
 
 
 def rhs(n, sink=None):
@@ -181,7 +181,7 @@ def test_kcycle_shortcuts_match_notays_formulas(family):
 def test_elimination_is_exact():
     # a maze with 1-wide corridors starts with elimination levels; solving the Schur
     # complement exactly and back-substituting must solve the fine system exactly
-    g = grid_graph(generate.maze(41, 41, corridor=1, wall=1, seed=2))
+    g = grid_graph(gallery.maze(41, 41, corridor=1, wall=1, seed=2))
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
     lv = h.levels[0]
     assert isinstance(lv, mg._Eliminate)
@@ -228,7 +228,7 @@ def test_coarse_blocks_line_up_with_a_mazes_walls(pad):
     maze cell each, wherever the maze sits on the lattice (unshifted, a block straddles a
     wall on three of the four offsets and the level has up to twice the nodes)."""
     pr, pc = pad
-    m = generate.maze(128, 128, corridor=3, wall=1, seed=2)
+    m = gallery.maze(128, 128, corridor=3, wall=1, seed=2)
     free = np.zeros((128 + pr, 128 + pc), dtype=bool)
     free[pr:, pc:] = m
     g = grid_graph(free)

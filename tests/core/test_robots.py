@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fluidplan.core import generate
+from fluidplan import gallery
 from fluidplan.core.descent import NO_FEASIBLE_POSE, REACHED, UNREACHABLE, plan
 from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.potential import solve_potential
@@ -127,7 +127,7 @@ def test_shapes_pass_doors_by_turning(rooms_potential, name):
 
 @pytest.mark.parametrize("name", list(SHAPES))
 def test_shapes_turn_the_corner_of_an_l_corridor(name):
-    free = generate.l_corridor(96, width=9)
+    free = gallery.l_corridor(96, width=9)
     rows, cols = np.nonzero(free)
     top = (int(rows.min()) + 6, int(cols[rows == rows.min()].mean()))   # end of the vertical arm
     right = (int(rows[cols == cols.max()].mean()), int(cols.max()) - 6)  # end of the other arm

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fluidplan.core import generate
+from fluidplan import gallery
 from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.laplacian import grid_graph
 from fluidplan.core.potential import solve_potential
@@ -97,9 +97,9 @@ def test_only_the_goal_region_is_solved():
 
 # -- agreement and accuracy on generated maps ----------------------------------------------
 
-@pytest.mark.parametrize("family", sorted(generate.FAMILIES))
+@pytest.mark.parametrize("family", sorted(gallery.FAMILIES))
 def test_solvers_agree_with_direct(family):
-    free = generate.FAMILIES[family](64, 64, 5)
+    free = gallery.FAMILIES[family](64, 64, 5)
     prob = problem(free, middle_free_cell(free))
     ref = solve_potential(prob, solver=SolverOptions(method="direct")).phi
     scale = np.nanmax(np.abs(ref))
@@ -110,7 +110,7 @@ def test_solvers_agree_with_direct(family):
 
 def _sizes():
     out = []
-    for fam in sorted(generate.FAMILIES):
+    for fam in sorted(gallery.FAMILIES):
         out.append(pytest.param(fam, 256, id=f"{fam}-256"))
         marks = [] if fam in ("maze1", "maze3") else [pytest.mark.slow]
         out.append(pytest.param(fam, 1024, id=f"{fam}-1024", marks=marks))
@@ -119,7 +119,7 @@ def _sizes():
 
 @pytest.mark.parametrize("family, size", _sizes())
 def test_distributed_emission_is_exact(family, size):
-    free = generate.FAMILIES[family](size, size, 11)
+    free = gallery.FAMILIES[family](size, size, 11)
     goal = middle_free_cell(free)
     pot = solve_potential(problem(free, goal))
     n = free.sum()
@@ -132,7 +132,7 @@ def test_distributed_emission_is_exact(family, size):
 
 
 def test_point_model_is_harmonic_off_the_sources():
-    free = generate.rooms(96, 96, seed=2)
+    free = gallery.rooms(96, 96, seed=2)
     cells = np.argwhere(free)
     goal = tuple(cells[10])
     starts = [cells[-5], cells[len(cells) // 2]]
@@ -150,9 +150,9 @@ def test_point_model_is_harmonic_off_the_sources():
     assert np.nanmax(np.abs(lap[free] - expect[free])) <= 1e-8
 
 
-@pytest.mark.parametrize("family", sorted(generate.FAMILIES))
+@pytest.mark.parametrize("family", sorted(gallery.FAMILIES))
 def test_no_pits_in_the_distributed_model(family):
-    free = generate.FAMILIES[family](256, 256, 3)
+    free = gallery.FAMILIES[family](256, 256, 3)
     goal = middle_free_cell(free)
     phi = solve_potential(problem(free, goal)).phi
     p = np.pad(np.where(free, phi, np.inf), 1, constant_values=np.inf)
@@ -165,9 +165,9 @@ def test_no_pits_in_the_distributed_model(family):
 
 # -- convergence rates (pyamg's style: rate, not exact floats) ---------------------------------
 
-@pytest.mark.parametrize("family", sorted(generate.FAMILIES))
+@pytest.mark.parametrize("family", sorted(gallery.FAMILIES))
 def test_multigrid_convergence_rate(family):
-    free = generate.FAMILIES[family](256, 256, 7)
+    free = gallery.FAMILIES[family](256, 256, 7)
     g = grid_graph(free)
     n = g.n
     f = np.full(n, 1.0 / n)
@@ -180,7 +180,7 @@ def test_multigrid_convergence_rate(family):
 
 
 def test_direct_agrees_on_a_maze_with_1_wide_corridors():
-    free = generate.maze(63, 63, corridor=1, wall=1, seed=4)
+    free = gallery.maze(63, 63, corridor=1, wall=1, seed=4)
     g = grid_graph(free)
     n = g.n
     f = np.full(n, 1.0 / n)
@@ -192,7 +192,7 @@ def test_direct_agrees_on_a_maze_with_1_wide_corridors():
 
 
 def test_update_norm_stop_of_the_seed():
-    free = generate.fig1(64)
+    free = gallery.fig1(64)
     prob = problem(free, middle_free_cell(free))
     pot = solve_potential(prob, solver=SolverOptions(method="sor", stop="update", mu=1e-3))
     assert pot.info["converged_by"] in ("update norm (Eq. 27)", "tolerance")
@@ -202,7 +202,7 @@ def test_update_norm_stop_of_the_seed():
 def test_a_solver_that_cannot_converge_raises(monkeypatch):
     import fluidplan.core.solvers as solvers
 
-    free = generate.rooms(40, 40, seed=1)
+    free = gallery.rooms(40, 40, seed=1)
     g = grid_graph(free)
     f = np.full(g.n, 1.0 / g.n)
     f[0] -= 1.0
@@ -251,7 +251,7 @@ def test_mam_rate_is_independent_of_the_grid(size):
     """The seed's four-grid MAM: pyamg-style rate check, not exact floats."""
     from fluidplan.core.solvers.mam import build_mam
 
-    free = generate.fig1(size)
+    free = gallery.fig1(size)
     g = grid_graph(free)
     f = np.zeros(g.n)
     f[0] += 1.0
@@ -282,7 +282,7 @@ def test_mam_sweeps_are_gauss_seidel(reverse):
     """The fused sweeps of every MAM grid against the node-by-node loop."""
     from fluidplan.core.solvers.mam import build_mam
 
-    g = grid_graph(generate.fig1(32))
+    g = grid_graph(gallery.fig1(32))
     h = build_mam(g.rows, g.cols, g.edges, exact_coarse=False)
     rng = np.random.default_rng(1)
     for k, lv in enumerate(h.levels):
@@ -313,7 +313,7 @@ def test_neighbour_sums_match_the_stencil(compiled, monkeypatch):
         assert solvers._COO_MATVEC is not None, "scipy's COO kernel did not load"
     else:
         monkeypatch.setattr(solvers, "_COO_MATVEC", None)
-    free = generate.caves(60, 70, seed=4)
+    free = gallery.caves(60, 70, seed=4)
     g = grid_graph(free)
     x = np.random.default_rng(3).standard_normal(g.n)
     want = stencil_laplacian(g.scatter(x), free)[g.rows, g.cols]
@@ -337,7 +337,7 @@ def test_a_residual_stalled_at_the_float64_floor_ends_the_iteration(method):
     """With the tolerance below the floor the residual can never pass; the iteration stops
     once it has stalled within twice the floor (not after max_iter: 2000 MAM cycles, 20000
     SOR sweeps), and solve_system judges the result by its own rule."""
-    free = generate.rooms(48, 48, seed=1)
+    free = gallery.rooms(48, 48, seed=1)
     g = grid_graph(largest_component(free))
     f = np.full(g.n, 1.0 / g.n)
     f[0] -= 1.0

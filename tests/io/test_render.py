@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
+from fluidplan import gallery
 from fluidplan.api import Potential, solve
-from fluidplan.core import generate
 from fluidplan.core.descent import Path as PlannedPath
 from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.potential import Potential as CorePotential
@@ -379,7 +379,7 @@ def test_robots_layer_draws_footprints_where_the_robot_is(room):
     assert info["footprints"] >= 3
     cover = np.zeros(room.grid.shape, dtype=bool)
     for px_, py_, th in R.footprint_poses(x, y, tr.theta, 1.2 * shape.circumradius):
-        cover |= generate.fill_polygon(room.grid.shape, R.footprint(shape.outline(), px_,
+        cover |= gallery.fill_polygon(room.grid.shape, R.footprint(shape.outline(), px_,
                                                                    py_, th))
     assert (changed & cover).sum() >= 0.9 * cover.sum()
     assert (changed & ~_dilate(cover, 1)).sum() == 0

@@ -1,4 +1,4 @@
-"""Tests of the generated map families (fluidplan.core.generate)."""
+"""Tests of the generated map families (fluidplan.gallery)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from fluidplan.core import generate as gen
-from fluidplan.core.generate import (
+from fluidplan import gallery as gen
+from fluidplan.gallery import (
     FAMILIES,
     caves,
     doors,
@@ -21,6 +21,7 @@ from fluidplan.core.generate import (
     serpentine,
     warehouse,
 )
+from fluidplan.gallery.draw import FIG1_OBSTACLES
 
 CROSS = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], dtype=bool)
 NAMES = sorted(FAMILIES)
@@ -337,7 +338,7 @@ def shoelace(poly) -> float:
 
 @pytest.mark.parametrize("size", [64, 256])
 def test_fig1_scales_with_size(size):
-    area = sum(shoelace(p) for p in gen._FIG1_OBSTACLES)  # in units of size**2
+    area = sum(shoelace(p) for p in FIG1_OBSTACLES)  # in units of size**2
     obstacles = (~fig1(size)[1:-1, 1:-1]).sum() / size**2
     assert abs(obstacles - area) < 0.1 * area
 

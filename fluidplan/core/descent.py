@@ -43,6 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from .flow import velocity
 from .geometry import min_clearances, obstacles, segments_valid
 from .problem import Robot, SpeedOptions
 from .speed import reference_gradient, speed_profile, speed_profiles
@@ -449,27 +450,6 @@ def _walk_cells(field: DescentField, starts: np.ndarray, method: str, rho: float
     return cells, escapes.tolist(), (~failed).tolist()
 
 
-def _velocity(field: DescentField) -> tuple[np.ndarray, np.ndarray]:
-    """``-∇φ`` at cell centres: central differences, zero normal flux at walls (Eq. 8, 12)."""
-    p = field.phi_inf
-    s = field.solved
-    c = np.where(s, p, 0.0)
-    pad = np.pad(c, 1)
-    spad = np.pad(s, 1)
-    centre = c
-
-    def side(sl):
-        return np.where(spad[sl], pad[sl], centre)
-
-    east = side((slice(1, -1), slice(2, None)))
-    west = side((slice(1, -1), slice(None, -2)))
-    south = side((slice(2, None), slice(1, -1)))
-    north = side((slice(None, -2), slice(1, -1)))
-    u = np.where(s, -(east - west) / 2.0, 0.0)     # along +col
-    v = np.where(s, -(south - north) / 2.0, 0.0)   # along +row
-    return u, v
-
-
 def _padded(field: DescentField, arr: np.ndarray) -> np.ndarray:
     """``arr`` on the solved cells (0 elsewhere) inside a ring of zeros, flat; cached.
 
@@ -516,7 +496,7 @@ def _walk_streamlines(field: DescentField, starts_xy: np.ndarray, max_steps: int
                       h_step: float = 0.5):
     """Trace ``x' = -∇φ`` from each start; returns per start (xs, ys, fallbacks, ok)."""
     hgt, wid = field.shape
-    u, v = _velocity(field)
+    u, v = velocity(field.phi)
     k = starts_xy.shape[0]
     x = starts_xy[:, 0].astype(np.float64).copy()
     y = starts_xy[:, 1].astype(np.float64).copy()

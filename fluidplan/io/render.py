@@ -49,12 +49,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.flow import velocity
 from ..errors import InputError
 from .atomic import atomic_write
 
 __all__ = [
     "LAYERS", "DEFAULT_LAYERS", "SCALES", "Trace", "ColorScale", "parse_layers",
-    "auto_scale", "color_scale", "colormap", "velocity", "footprint", "footprint_poses",
+    "auto_scale", "color_scale", "colormap", "footprint", "footprint_poses",
     "render_overlay", "add_caption", "save_png", "load_traces", "MAX_PIXELS",
 ]
 
@@ -299,38 +300,6 @@ _make_scale = color_scale
 
 
 # -- flow -------------------------------------------------------------------------------
-
-def velocity(phi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The fluid velocity ``-grad phi`` (Eq. 12) at the cell centres: ``(u, v)``.
-
-    ``u`` along +column, ``v`` along +row (down the screen), in phi per cell;
-    central differences between solved neighbours, one-sided beside a wall
-    (Neumann, Eq. 8: no flow into it), zero on unsolved cells.
-    """
-    phi = np.asarray(phi, dtype=np.float64)
-    ok = np.isfinite(phi)
-    p = np.where(ok, phi, 0.0)
-
-    def diff(axis: int) -> np.ndarray:
-        fwd_ok = np.zeros_like(ok)
-        bwd_ok = np.zeros_like(ok)
-        fwd = np.zeros_like(p)
-        bwd = np.zeros_like(p)
-        n = phi.shape[axis]
-        a = [slice(None)] * 2
-        b = [slice(None)] * 2
-        a[axis], b[axis] = slice(0, n - 1), slice(1, n)
-        a, b = tuple(a), tuple(b)
-        both = ok[a] & ok[b]
-        step = np.where(both, p[b] - p[a], 0.0)
-        fwd[a], fwd_ok[a] = step, both
-        bwd[b], bwd_ok[b] = step, both
-        cnt = fwd_ok.astype(np.int8) + bwd_ok
-        g = (fwd + bwd) / np.maximum(cnt, 1)
-        return np.where(ok, g, 0.0)
-
-    return -diff(1), -diff(0)
-
 
 def _block_mean(a: np.ndarray, weight: np.ndarray, k: int) -> np.ndarray:
     h, w = a.shape

@@ -245,15 +245,6 @@ def test_contours_over_the_potential_stay_visible(room):
 
 # -- flow -------------------------------------------------------------------------------
 
-def test_velocity_is_minus_the_gradient_and_zero_into_walls():
-    pot = _ramp(6, 8)
-    u, v = R.velocity(pot.phi)
-    free = pot.grid.free
-    assert np.allclose(u[free], -1.0)
-    assert np.allclose(v[free], 0.0)
-    assert np.all(u[~free] == 0) and np.all(v[~free] == 0)
-
-
 def test_flow_arrows_point_downhill():
     pot = _ramp(12, 40)
     k = 8

@@ -6,8 +6,10 @@ Systems 21:29-50, 1998.
 
 __version__ = "0.1.0"
 
-_API = {"Potential", "load_scenario", "load_map", "solve", "solve_map", "problem_from_map",
-        "Scenario"}
+_API = {"check_scenario", "load_scenario", "load_map", "problem_from_map", "solve", "solve_map",
+        "plan", "robots_from", "load_solution", "save_solution", "Scenario", "LoadedMap",
+        "Solution", "Potential", "PlannedPath", "Status", "Robot", "Shape", "Planner",
+        "MissingShapeError", "PlannerOptions", "SpeedOptions", "SolverOptions"}
 
 
 def __getattr__(name):

@@ -1,67 +1,42 @@
-"""The Python API: what the CLI does, as functions and objects.
+"""The Python API: what the CLI does, as functions.
 
 >>> import fluidplan
->>> pot = fluidplan.solve_map("maps/fig1.png", goal=(50, 12))        # doctest: +SKIP
->>> paths = pot.plan([(5, 5), (60, 40)])                               # doctest: +SKIP
->>> pot.save("potential.npz"); pot2 = fluidplan.Potential.load("potential.npz")  # doctest: +SKIP
+>>> sol = fluidplan.solve_map("maps/fig1.png", goal=(100, 20))              # doctest: +SKIP
+>>> paths = fluidplan.plan(sol, [(10, 10), (110, 110, 90)])                 # doctest: +SKIP
+>>> fluidplan.save_solution(sol, "potential.npz")                           # doctest: +SKIP
+>>> sol = fluidplan.load_solution("potential.npz")                          # doctest: +SKIP
 
-The CLI is a thin layer over these; a scenario loaded here and through the
-CLI gives the same objects.
+Starts given as tuples are in the solution's frame (world metres for a ROS
+map, grid cells otherwise); :class:`Robot` objects are in the grid frame.
+Planned paths are in the grid frame (``x`` = column, ``y`` = row).  The CLI's
+commands parse their options, call these, and report.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
-from .core import potential as _core_potential
 from .core.grid import Frame
-from .core.problem import Endpoint, Problem, Robot, SolverOptions
+from .core.path import PlannedPath, Status
+from .core.planner import MissingShapeError, Planner
+from .core.potential import Potential, estimate_solve_bytes, source_term
+from .core.problem import Endpoint, PlannerOptions, Problem, Robot, SolverOptions, SpeedOptions
+from .core.shapes.shape import Shape
+from .core.solution import Solution
+from .core.solution import solve as _solve
 from .errors import InputError
 from .io.maps import LoadedMap, load_map
+from .io.potential_npz import load_solution as _load_solution
+from .io.potential_npz import save_solution
 from .io.scenario import Scenario, check_point_on_map, load_scenario
-from .io.store import load_potential, save_potential
 
-__all__ = ["Potential", "load_scenario", "load_map", "problem_from_map", "solve",
-           "solve_map", "Scenario", "LoadedMap"]
-
-
-class Potential(_core_potential.Potential):
-    """A solved potential with file I/O: ``Potential.load(path)``, ``pot.save(path)``."""
-
-    meta: dict | None = None
-
-    @classmethod
-    def of(cls, pot: _core_potential.Potential) -> Potential:
-        if isinstance(pot, cls):
-            return pot
-        return cls(phi=pot.phi, grid=pot.grid, frame=pot.frame, sinks=pot.sinks,
-                   sources=pot.sources, source_model=pot.source_model, info=pot.info)
-
-    @classmethod
-    def load(cls, path) -> Potential:
-        pot, meta = load_potential(path)
-        out = cls.of(pot)
-        object.__setattr__(out, "meta", meta)
-        return out
-
-    def save(self, path, *, map_path=None, extra=None) -> dict:
-        return save_potential(path, self, map_path=map_path, extra=extra)
-
-    def plan(self, starts, method: str = "shortest", **kwargs):
-        """Paths from ``starts``: :class:`Robot` (grid frame) or ``(x, y[, theta])`` tuples
-        in this potential's frame (world metres for a ROS map).  See
-        :func:`fluidplan.core.descent.plan` for the options."""
-        robots = []
-        for i, s in enumerate(starts):
-            if isinstance(s, Robot):
-                robots.append(s)
-                continue
-            vals = tuple(float(v) for v in s)
-            col, row = self.frame.to_grid(vals[0], vals[1])
-            theta = float(self.frame.theta_to_grid(vals[2])) if len(vals) > 2 else None
-            robots.append(Robot(name=f"start{i + 1}", x=float(col), y=float(row), theta=theta))
-        return super().plan(robots, method=method, **kwargs)
+__all__ = ["check_scenario", "load_scenario", "load_map", "problem_from_map", "solve",
+           "solve_map", "plan", "robots_from", "load_solution", "save_solution", "Scenario",
+           "LoadedMap", "Solution", "Potential", "PlannedPath", "Status", "Robot", "Shape",
+           "Planner", "MissingShapeError", "PlannerOptions", "SpeedOptions", "SolverOptions"]
 
 
 def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
@@ -72,23 +47,112 @@ def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
     try:
         col, row = check_point_on_map(loaded.grid, fr, goal, "goal")
     except InputError as exc:
-        raise InputError(exc.message, key="--goal", value=list(goal)) from None
+        raise InputError(exc.message, key="goal", value=list(goal)) from None
     return Problem(grid=loaded.grid, frame=fr, sinks=(Endpoint(col, row, -1.0),),
                    source_model=source_model, solver=solver or SolverOptions(),
                    robots=tuple(robots))
 
 
-def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None) -> Potential:
-    """Solve the fluid model of a problem (seed §1, §6)."""
-    return Potential.of(_core_potential.solve_potential(problem, solver=solver,
-                                                        callback=callback))
+def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None,
+          shapes: Iterable[Shape] = ()) -> Solution:
+    """Solve the fluid model of a problem for every robot shape it holds (seed §1, §6, §7)."""
+    return _solve(problem, solver=solver, callback=callback, shapes=shapes)
 
 
-def solve_map(map_path, goal, **kwargs) -> Potential:
+def solve_map(map_path, goal, **kwargs) -> Solution:
     """Load a map and solve with one sink at ``goal``; keyword arguments as
     :func:`problem_from_map`."""
     return solve(problem_from_map(load_map(Path(map_path)), goal, **kwargs))
 
 
-def with_robots(problem: Problem, robots: tuple[Robot, ...]) -> Problem:
-    return replace(problem, robots=tuple(robots))
+def robots_from(starts, frame: Frame, *, prefix: str = "start", taken=()) -> list[Robot]:
+    """Robots from ``starts``: :class:`Robot` objects (grid frame, kept as they are) or
+    ``(x, y)`` / ``(x, y, theta)`` tuples in ``frame``, named ``start1``, ``start2``, ...
+
+    A tuple whose point lies too far off the map to convert to cells is refused.
+    """
+    names = set(taken)
+    out = []
+    for i, s in enumerate(starts):
+        if isinstance(s, Robot):
+            out.append(s)
+            continue
+        vals = tuple(float(v) for v in s)
+        if len(vals) not in (2, 3):
+            raise InputError("a start is (x, y) or (x, y, theta)", value=s)
+        col, row = (float(v) for v in frame.to_grid(vals[0], vals[1]))
+        if not (math.isfinite(col) and math.isfinite(row)):
+            raise InputError("the start lies too far off the map to convert to cells",
+                             value=list(vals))
+        theta = float(frame.theta_to_grid(vals[2])) if len(vals) > 2 else None
+        name = f"{prefix}{i + 1}"
+        while name in names:
+            name += "_"
+        names.add(name)
+        out.append(Robot(name=name, x=col, y=row, theta=theta))
+    return out
+
+
+def plan(solution: Solution, starts, *, method: str | None = None,
+         planner: PlannerOptions | None = None, speed: SpeedOptions | None = None
+         ) -> list[PlannedPath]:
+    """A path from every start down ``solution``; see :func:`robots_from` for ``starts``."""
+    options = planner or PlannerOptions()
+    if method is not None:
+        options = replace(options, method=method)
+    robots = robots_from(starts, solution.frame)
+    return Planner(solution, options, speed).plan(robots)
+
+
+def load_solution(path) -> Solution:
+    """A solution saved by :func:`save_solution` (or ``fluidplan solve``), every check passed."""
+    return _load_solution(path)[0]
+
+
+def check_scenario(scen: Scenario) -> dict:
+    """What a scenario asks for, and whether each start can reach a goal; solves nothing.
+
+    Returns a JSON-ready document: the map, the free regions, every goal,
+    source and start with its region, and the memory a solve would need.
+    """
+    problem = scen.problem
+    grid = scen.grid
+    frame = scen.frame
+    labels = grid.regions
+    sizes = {}
+    for s in problem.sinks:
+        lab = grid.region_of(s.cell)
+        sizes[lab] = int((labels == lab).sum())
+    try:
+        sources = source_term(problem).sources
+    except InputError as exc:
+        raise exc.at(path=scen.path) from None
+    goal_regions = {grid.region_of(s.cell) for s in problem.sinks}
+
+    def point(x, y):
+        fx, fy = frame.from_grid(x, y)
+        return [round(float(fx), 6), round(float(fy), 6)]
+
+    starts = []
+    for r in scen.all_starts:
+        lab = grid.region_of(r.cell)
+        starts.append({"name": r.name, "at": point(r.x, r.y), "region": lab,
+                       "shape": None if r.shape is None else r.shape.describe()["type"],
+                       "reaches_goal": lab in goal_regions and lab != 0})
+    return {
+        "scenario": str(scen.path),
+        "map": {"path": str(scen.map.path), "kind": scen.map.kind, "width": grid.width,
+                "height": grid.height, "resolution": grid.resolution,
+                "sha256": grid.sha256},
+        "frame": frame.kind,
+        "free_fraction": grid.free_fraction,
+        "free_cells": int(grid.free.sum()),
+        "regions": grid.region_count,
+        "source_model": problem.source_model,
+        "goals": [{"at": point(s.x, s.y), "rate": -s.rate, "region": grid.region_of(s.cell),
+                   "region_cells": sizes[grid.region_of(s.cell)]} for s in problem.sinks],
+        "sources": [{"at": point(s.x, s.y), "rate": s.rate, "region": grid.region_of(s.cell)}
+                    for s in sources],
+        "starts": starts,
+        "estimated_solve_bytes": estimate_solve_bytes(grid.shape, sum(sizes.values())),
+    }

@@ -17,10 +17,9 @@
 =============================  ============================================================
 
 Everything goes through the public API (:func:`fluidplan.api.load_scenario`,
-:func:`fluidplan.api.solve`, :meth:`Potential.plan`,
-:func:`fluidplan.io.render.render_overlay`), so the figures follow the
-product: when shaped-robot planning (seed §7) lands in ``Potential.plan``,
-Figs. 19-20 show its poses without a change here.  The maps are generated
+:func:`fluidplan.api.solve`, :func:`fluidplan.api.plan`,
+:func:`fluidplan.io.render.render_overlay`), so the figures show what the
+product plans, shaped robots (seed §7) included.  The maps are generated
 (:mod:`fluidplan.gallery`) and bundled in ``maps/figures/``;
 ``--write-maps`` regenerates them (and so does any run that finds one
 missing).  The output is deterministic: the same code gives the same bytes.
@@ -38,8 +37,8 @@ from pathlib import Path
 import numpy as np
 
 from . import gallery
-from .api import Potential, load_scenario, solve
-from .core.descent import REACHED
+from .api import Solution, load_scenario, plan, solve
+from .core.path import Status
 from .io.render import (
     HALO_RGB,
     Trace,
@@ -118,18 +117,15 @@ def _scenario(name: str, config_dir: Path):
     return scen, solve(scen.problem)
 
 
-def _plan(pot: Potential, scen, starts=None, **override):
-    planner = scen.problem.planner
-    kw = {"method": planner.method, "rho": planner.rho, "tighten_paths": planner.tighten,
-          "speed": scen.problem.speed, "max_steps": planner.max_steps}
-    kw.update(override)
-    return pot.plan(list(scen.all_starts if starts is None else starts), **kw)
+def _plan(sol: Solution, scen, starts=None, method=None):
+    return plan(sol, list(scen.all_starts if starts is None else starts), method=method,
+                planner=scen.problem.planner, speed=scen.problem.speed)
 
 
 def _describe_paths(paths) -> str:
     parts = []
     for p in paths:
-        if p.status == REACHED:
+        if p.status == Status.REACHED:
             parts.append(f"{p.name}: {p.length():.1f} cells")
         else:
             parts.append(f"{p.name}: {p.status}")
@@ -157,7 +153,8 @@ def _overlapping_footprints(grid, paths) -> list[str]:
 # -- the figures ------------------------------------------------------------------------
 
 def fig01_flow(config_dir: Path):
-    scen, pot = _scenario("fig01_flow.yaml", config_dir)
+    scen, sol = _scenario("fig01_flow.yaml", config_dir)
+    pot = sol.point
     img = render_overlay(pot, [], scale=10, layers="map,flow,paths", arrow_spacing=20,
                          legend="none")
     text = ("Fig. 1 - the flow map: arrows show the direction and relative speed of the "
@@ -167,7 +164,8 @@ def fig01_flow(config_dir: Path):
 
 
 def fig02_contours(config_dir: Path):
-    scen, pot = _scenario("fig01_flow.yaml", config_dir)
+    scen, sol = _scenario("fig01_flow.yaml", config_dir)
+    pot = sol.point
     lo, hi = float(np.nanmin(pot.phi)), float(np.nanmax(pot.phi))
     text = (f"Fig. 2 - equipotential contours of the flow of Fig. 1: 30 equal steps of phi, "
             f"from {lo:.3g} at the sink S- (ring, darkest) to {hi:.3g} at the source S+ "
@@ -178,7 +176,8 @@ def fig02_contours(config_dir: Path):
 
 
 def fig03_surface(config_dir: Path):
-    scen, pot = _scenario("fig01_flow.yaml", config_dir)
+    scen, sol = _scenario("fig01_flow.yaml", config_dir)
+    pot = sol.point
     img = surface_image(pot)
     text = ("Fig. 3 - phi of Fig. 1 as a 3D mesh: the peak is the source S+, the lowest "
             "point the sink S-; the obstacles are holes in the mesh.  No local minimum "
@@ -187,12 +186,13 @@ def fig03_surface(config_dir: Path):
 
 
 def _near_wall(config_dir: Path):
-    scen, pot = _scenario("fig07_near_wall.yaml", config_dir)
-    sfm = _plan(pot, scen, method="sfm")[0]
+    scen, sol = _scenario("fig07_near_wall.yaml", config_dir)
+    pot = sol.point
+    sfm = _plan(sol, scen, method="sfm")[0]
     robot = scen.all_starts[0]
     from dataclasses import replace
 
-    fdc = _plan(pot, scen, starts=[replace(robot, name="SFM + FDC")], method="fdc")[0]
+    fdc = _plan(sol, scen, starts=[replace(robot, name="SFM + FDC")], method="fdc")[0]
     return pot, sfm, fdc
 
 
@@ -220,8 +220,9 @@ def fig08_sfm_fdc(config_dir: Path):
 
 
 def fig10_reuse(config_dir: Path):
-    scen, pot = _scenario("fig10_reuse.yaml", config_dir)
-    paths = _plan(pot, scen)
+    scen, sol = _scenario("fig10_reuse.yaml", config_dir)
+    pot = sol.point
+    paths = _plan(sol, scen)
     caption = (f"Fig. 10 - one solve of the fluid model reused for {len(paths)} robots "
                f"(distributed source, FDC; colours and contours on a rank scale, so each "
                f"colour covers the same area): {_describe_paths(paths)}.")
@@ -232,8 +233,9 @@ def fig10_reuse(config_dir: Path):
 
 
 def _shaped(config_dir: Path, config: str, label: str):
-    scen, pot = _scenario(config, config_dir)
-    paths = _plan(pot, scen)
+    scen, sol = _scenario(config, config_dir)
+    pot = sol.point
+    paths = _plan(sol, scen)
     caption = f"{label}: {_describe_paths(paths)}."
     bad = _overlapping_footprints(pot.grid, paths)
     if bad:

@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 
-from fluidplan.api import Potential, solve
+from fluidplan.api import plan, solve
 from fluidplan.bench import peers
 from fluidplan.bench.common import centre_cell
 from fluidplan.bench.quality import path_metrics
@@ -46,7 +46,7 @@ def main(size: int, k: int) -> int:
         ref = [path_metrics(free, cmap, s % w * 1.0, s // w * 1.0, (c, r), (goal[1], goal[0]))
                for s, r, c in zip(seqs, rows, cols, strict=True)]
         for method in METHODS:
-            paths = Potential.of(pot).plan(starts, method=method)
+            paths = plan(pot, starts, method=method)
             ratios, mins, means, turns, valid = [], [], [], [], 0
             reached = sum(p.reached for p in paths)
             for p, r, c, d in zip(paths, rows, cols, opt, strict=True):

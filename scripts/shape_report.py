@@ -16,11 +16,12 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from fluidplan import gallery  # noqa: E402
-from fluidplan.core.descent import plan  # noqa: E402
 from fluidplan.core.grid import Frame, OccupancyGrid  # noqa: E402
-from fluidplan.core.potential import solve_potential  # noqa: E402
-from fluidplan.core.problem import Endpoint, Problem, Robot, Shape  # noqa: E402
-from tests.core.test_robots import three_rooms  # noqa: E402
+from fluidplan.core.planner import plan  # noqa: E402
+from fluidplan.core.problem import Endpoint, Problem, Robot  # noqa: E402
+from fluidplan.core.shapes import Shape  # noqa: E402
+from fluidplan.core.solution import solve  # noqa: E402
+from tests.builders import three_rooms  # noqa: E402
 from tests.shape_checker import check_motion  # noqa: E402
 
 SHAPES = {
@@ -51,11 +52,12 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for name, free, goal, start in maps():
         grid = OccupancyGrid.from_free(free)
-        pot = solve_potential(Problem(grid=grid, frame=Frame.for_grid(grid),
-                                      sinks=(Endpoint(float(goal[1]), float(goal[0]), -1.0),)))
+        sol = solve(Problem(grid=grid, frame=Frame.for_grid(grid),
+                            sinks=(Endpoint(float(goal[1]), float(goal[0]), -1.0),)),
+                    shapes=list(SHAPES.values()))
         for sname, shape in SHAPES.items():
             t = time.perf_counter()
-            (p,) = plan(pot, [Robot(sname, start[0], start[1], start[2], shape)])
+            (p,) = plan(sol, [Robot(sname, start[0], start[1], start[2], shape)])
             dt = time.perf_counter() - t
             bad = (len(check_motion(~free, shape.outline(), p.x, p.y, p.theta))
                    if p.reached else "-")

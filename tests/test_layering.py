@@ -67,3 +67,97 @@ def test_the_core_never_opens_files():
         for node in ast.walk(tree):
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
                 assert node.func.id != "open", f"{path.relative_to(PKG)} calls open()"
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PKG.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts = parts[:-1]
+    return ".".join(parts)
+
+
+def _internal_imports(path: Path) -> set[str]:
+    """The fluidplan modules ``path`` imports anywhere in it, functions included.
+
+    Importing ``a.b.c`` also runs the package ``a.b``, so both count.
+    """
+    me = _module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    known = {_module_name(p) for p in PKG.rglob("*.py")}
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        targets = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[:len(base) - node.level + 1]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        for t in targets:
+            if not t.startswith("fluidplan"):
+                continue
+            parts = t.split(".")
+            for i in range(1, len(parts) + 1):       # every package on the way, and the module
+                name = ".".join(parts[:i])
+                if name in known and name != me:
+                    out.add(name)
+    return out
+
+
+def _graph() -> dict[str, set[str]]:
+    return {_module_name(p): _internal_imports(p) for p in PKG.rglob("*.py")}
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import cycle, or None (depth-first search; packages' own submodules excluded)."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(m: str) -> list[str] | None:
+        state[m] = 1
+        stack.append(m)
+        for n in sorted(graph.get(m, ())):
+            if n.startswith(m + "."):        # a package importing its own submodules
+                continue
+            if state.get(n) == 1:
+                return stack[stack.index(n):] + [n]
+            if state.get(n) is None and (found := visit(n)):
+                return found
+        stack.pop()
+        state[m] = 2
+        return None
+
+    for m in sorted(graph):
+        if state.get(m) is None and (found := visit(m)):
+            return found
+    return None
+
+
+def test_no_import_cycle_anywhere_counting_imports_inside_functions():
+    assert _cycle(_graph()) is None, " -> ".join(_cycle(_graph()))
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_lower_layers_never_import_upper_ones():
+    """core < io < api < cli: the io edge never imports the API or the CLI."""
+    rank = {"fluidplan.core": 0, "fluidplan.io": 1, "fluidplan.api": 2, "fluidplan.cli": 3}
+
+    def layer(m):
+        return next((v for k, v in rank.items() if m == k or m.startswith(k + ".")), None)
+
+    for m, deps in _graph().items():
+        lm = layer(m)
+        if lm is None:
+            continue
+        for d in deps:
+            ld = layer(d)
+            assert ld is None or ld <= lm, f"{m} imports {d}"

@@ -29,7 +29,7 @@ import pytest
 from PIL import Image
 
 from fluidplan.errors import ConvergenceError
-from fluidplan.io.store import phi_digest
+from fluidplan.io.potential_npz import phi_digest
 from tests.conftest import save_map
 from tests.helpers import check_path
 
@@ -589,7 +589,7 @@ def test_oversized_csv_field(cli, room, potential):
     ("HEADER\nstart1,0,500,3,0,500,3,1,1,0\n", "p.csv", "off the potential's 40 x 30 map"),
 ])
 def test_bad_paths_csv_for_render(cli, room, potential, text, where, msg):
-    from fluidplan.io.tables import PATH_COLUMNS
+    from fluidplan.io.paths_csv import PATH_COLUMNS
 
     folder, _, _ = room
     write(folder / "p.csv", text.replace("HEADER", ",".join(PATH_COLUMNS)))
@@ -856,7 +856,7 @@ def test_solver_that_cannot_converge_is_exit_4(cli, room, monkeypatch):
                                            ("terminated", 143, "terminated (SIGTERM)")])
 def test_interrupt_while_writing_the_potential(cli, room, monkeypatch, exc, code, text):
     """An interrupt in the middle of writing leaves the old file and no temporary."""
-    import fluidplan.io.store as store
+    import fluidplan.io.potential_npz as store
     from fluidplan.cli.main import Terminated
     from fluidplan.io.atomic import live_temporaries
 

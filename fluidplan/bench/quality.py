@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..api import Potential, solve
+from ..api import plan, solve
 from ..core.grid import Frame
 from ..core.problem import Endpoint, PlannerOptions, Problem
 from ..errors import InputError
@@ -208,12 +208,6 @@ def _cells_xy(seq: np.ndarray, w: int):
 
 # -- the bench -------------------------------------------------------------------------------------
 
-def _fresh(pot: Potential) -> Potential:
-    """The same solved potential without the planner's cached fields, so each method's
-    time includes everything it needs after the solve."""
-    return Potential.of(replace(pot))
-
-
 def _run_problem(prob: ScenProblem, loaded, free, cmap, methods, is_longest: bool
                  ) -> list[dict]:
     grid = loaded.grid
@@ -238,12 +232,13 @@ def _run_problem(prob: ScenProblem, loaded, free, cmap, methods, is_longest: boo
     # fluidplan: one solve for the goal, then each method on that potential
     problem = Problem(grid=grid, frame=frame, sinks=(Endpoint(float(gx), float(gy), -1.0),))
     t0 = time.perf_counter()
-    pot = solve(problem)
+    sol = solve(problem)
+    pot = sol.point
     t_solve = time.perf_counter() - t0
     for method in methods:
-        p = _fresh(pot)
+        # a new plan starts from nothing but the solution: its time includes every table
         t0 = time.perf_counter()
-        path = p.plan([(float(sx), float(sy))], method=method)[0]
+        path = plan(sol, [(float(sx), float(sy))], method=method)[0]
         t_plan = time.perf_counter() - t0
         add(f"fluidplan {method}", t_solve + t_plan, path.x, path.y, path.status,
             solve_seconds=t_solve, plan_seconds=t_plan,

@@ -4,7 +4,7 @@ On one generated map (default: a 1024² forest, goal at the free cell nearest
 the centre), for K random free starts:
 
 ``fluidplan``            one solve plus K traces with the default method
-                         (``api.solve`` then ``Potential.plan``, in this process);
+                         (``api.solve`` then ``api.plan``, in this process);
                          every K starts from a freshly solved potential object, so
                          each total includes the planner's one-off set-up.
 ``K x A*``               K separate A* queries (pure Python, binary heap, octile
@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from ..api import Potential, solve
+from ..api import plan, solve
 from ..core.grid import Frame, OccupancyGrid
 from ..core.problem import Endpoint, PlannerOptions, Problem
 from ..gallery import FAMILIES, random_free_cells
@@ -75,17 +75,17 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
     grid = OccupancyGrid.from_free(free)
     problem = Problem(grid=grid, frame=Frame.for_grid(grid),
                       sinks=(Endpoint(float(goal[1]), float(goal[0]), -1.0),))
-    pot, t_solve, solve_mb = measure(lambda: solve(problem))
+    sol, t_solve, solve_mb = measure(lambda: solve(problem))
     log(f"reuse: solve {t_solve:.2f} s")
     rows = []
     for k in ks:
         k = min(k, kmax)
         starts = list(zip(s_cols[:k].tolist(), s_rows[:k].tolist(), strict=True))
-        fresh = Potential.of(_copy(pot))
-        paths, t_plan, plan_mb = measure(lambda fresh=fresh, starts=starts:
-                                         fresh.plan(starts, method=default))
+        # each plan starts from the solution alone (no tables kept from the last K)
+        paths, t_plan, plan_mb = measure(lambda starts=starts:
+                                         plan(sol, starts, method=default))
         reached = sum(1 for p in paths if p.reached)
-        del paths, fresh
+        del paths
         rows.append({"K": k, "fluidplan_solve": t_solve, "fluidplan_plan": t_plan,
                      "fluidplan": t_solve + t_plan, "fluidplan_reached": reached,
                      "fluidplan_plan_mb": plan_mb})
@@ -193,12 +193,6 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
     return sec
 
 
-def _copy(pot):
-    from dataclasses import replace
-
-    return replace(pot)
-
-
 def _csv_note(prows) -> list[str]:
     sized = [p for p in prows if p.get("paths_csv_mb")]
     if not sized or max(p["K"] for p in prows) >= 100_000:
@@ -231,7 +225,7 @@ def _section(rows, prows, family, size, n_free, default, solve_proc, t_build, t_
             Column("r_dijkstra", "fluidplan ÷ dijkstra", "x")]
     t1 = Table(f"One solve + K traces vs K A* queries vs one Dijkstra + K extractions "
                f"({family} {size}², {n_free:,} free cells)", cols, disp, [
-                   f"fluidplan: `api.solve` then `Potential.plan(starts, method='{default}')` "
+                   f"fluidplan: `api.solve` then `api.plan(solution, starts, method='{default}')` "
                    "in this process, no files; a fresh potential object per K so each total "
                    "includes the planner's one-off set-up (successor field, clearance map).",
                    f"A*: pure-Python A* (heapq, octile heuristic, no corner cutting); "

@@ -60,7 +60,7 @@ def fig1_problem(m: int) -> Problem:
     kr, kc = _nearest_free(free, *SINK_AT)
     return Problem(grid=grid, frame=Frame.for_grid(grid),
                    sinks=(Endpoint(float(kc), float(kr), -1.0),), source_model="point",
-                   sources=(Endpoint(float(sc), float(sr), 1.0),), explicit_sources=True)
+                   sources=(Endpoint(float(sc), float(sr), 1.0),))
 
 
 def _attempt(pot) -> dict:

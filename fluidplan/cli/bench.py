@@ -17,8 +17,8 @@ import click
 
 from ..errors import InputError
 from ..io.atomic import atomic_write, preflight_outputs
-from .options import common, json_option
-from .report import emit_json
+from .console import emit_json
+from .options import debug_option, json_option
 
 ALL_EPILOG = """\b
 Examples:
@@ -133,7 +133,7 @@ def output_options(f):
                      default=None, metavar="FILE",
                      help="Also write the tables, machine and date as Markdown to FILE.")(f)
     f = json_option(f)
-    return common(f)
+    return debug_option(f)
 
 
 def _command_line() -> str:
@@ -148,7 +148,7 @@ def _command_line() -> str:
 # -- the group ------------------------------------------------------------------------------------
 
 @click.group("bench", epilog=ALL_EPILOG)
-@common
+@debug_option
 def command():
     """Benchmarks against the peers (pyamg, scipy, scikit-fmm), measured side by side.
 

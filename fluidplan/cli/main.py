@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -12,6 +13,7 @@ import click
 from .. import __version__
 from ..errors import FluidplanError
 from ..io.atomic import cleanup_temporaries
+from .console import isatty
 from .exitcodes import ExitCode, exit_code_for
 
 __all__ = ["cli", "main"]
@@ -97,7 +99,7 @@ def main(argv=None) -> None:
         code = ExitCode.BAD_INPUT
     except KeyboardInterrupt:
         # on a terminal, first end the line the ``^C`` echo is on; in a pipe, one line only
-        lead = "\n" if _isatty(sys.stderr) else ""
+        lead = "\n" if isatty(sys.stderr) else ""
         click.echo(f"{lead}fluidplan: interrupted (SIGINT); no partial output was left",
                    err=True)
         code = ExitCode.SIGINT
@@ -117,7 +119,7 @@ def main(argv=None) -> None:
         code = ExitCode.BAD_INPUT
     except BrokenPipeError:
         # stdout closed early (e.g. piped into head): not an error of ours
-        with _suppress():
+        with contextlib.suppress(OSError):
             sys.stdout = open(os.devnull, "w")  # noqa: SIM115
         code = ExitCode.OK
     except Exception as exc:  # a bug: say so plainly
@@ -154,21 +156,6 @@ def _usage_line(exc: click.UsageError, argv) -> str:
         cmd = f"fluidplan {sub}" if sub else "fluidplan"
     msg = " ".join(exc.format_message().split())
     return f"{cmd}: error: {msg} (see '{cmd} --help')"
-
-
-def _isatty(stream) -> bool:
-    try:
-        return bool(stream.isatty())
-    except (AttributeError, ValueError):
-        return False
-
-
-class _suppress:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return True
 
 
 if __name__ == "__main__":  # pragma: no cover

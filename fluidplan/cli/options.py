@@ -1,19 +1,100 @@
-"""Options shared by several commands, defined once."""
+"""Options shared by several commands, and the callbacks that parse them, defined once.
+
+As in rasterio's ``rio/options.py``: a callback turns the text of an option into
+the value the library takes, or raises ``click.BadParameter`` naming the
+option.  Limits on values belong to the library's option objects
+(:mod:`fluidplan.core.problem`); the commands turn their errors into the
+option's name.
+"""
 
 from __future__ import annotations
 
+import math
+
 import click
 
-from ..core.problem import PLANNERS, SOLVERS, SOURCE_MODELS
+from ..core.problem import PLANNERS, SOLVERS, SOURCE_MODELS, SolverOptions
+from ..errors import InputError
+from ..io.starts_csv import MAX_COORDINATE
 
-__all__ = ["common", "json_option", "quiet_option", "scenario_option", "solver_options",
-           "planner_option", "max_memory_option"]
+__all__ = ["debug_option", "json_option", "quiet_option", "scenario_option", "solver_options",
+           "planner_option", "max_memory_option", "goal_option", "start_option",
+           "parse_point", "parse_size"]
 
 
-def common(f):
+def debug_option(f):
     """``--debug`` on every command (the group has it too)."""
     return click.option("--debug", is_flag=True, expose_value=False,
                         help="Show the traceback of any error.")(f)
+
+
+def parse_point(text: str, option: str, *, allow_theta: bool) -> tuple[float, ...]:
+    """``X,Y`` or ``X,Y,THETA`` from the command line; ``click.BadParameter`` if malformed."""
+    parts = [p.strip() for p in text.split(",")]
+    sizes = (2, 3) if allow_theta else (2,)
+    form = "X,Y[,THETA]" if allow_theta else "X,Y"
+
+    def bad(message):
+        return click.BadParameter(f"{message} (got {text!r})", param_hint=option)
+
+    if len(parts) not in sizes:
+        raise bad(f"must be {form}")
+    vals = []
+    for p in parts:
+        try:
+            if "_" in p:
+                raise ValueError(p)
+            v = float(p)
+        except ValueError:
+            raise bad(f"must be {form} with numbers") from None
+        if not math.isfinite(v):
+            raise bad("values must be finite")
+        if abs(v) > MAX_COORDINATE:
+            raise bad(f"values must be at most {MAX_COORDINATE:g} in size")
+        vals.append(v)
+    return tuple(vals)
+
+
+def _goal(ctx, param, value):
+    return None if value is None else parse_point(value, "--goal", allow_theta=False)
+
+
+def _starts(ctx, param, value):
+    return tuple(parse_point(v, "--start", allow_theta=True) for v in value or ())
+
+
+_UNITS = {"": 1, "B": 1, "K": 1 << 10, "KB": 1 << 10, "M": 1 << 20, "MB": 1 << 20,
+          "G": 1 << 30, "GB": 1 << 30, "T": 1 << 40, "TB": 1 << 40}
+
+
+def parse_size(text: str, option: str = "--max-memory") -> int:
+    """``"4G"`` -> bytes; raises ``click.BadParameter``."""
+    t = text.strip().upper().replace("IB", "B")
+    num = t.rstrip("KMGTB")
+    unit = t[len(num):]
+    try:
+        value = float(num)
+    except ValueError:
+        raise click.BadParameter(f"{text!r} is not a size like 4G or 500M",
+                                 param_hint=option) from None
+    if unit not in _UNITS or value <= 0:
+        raise click.BadParameter(f"{text!r} is not a size like 4G or 500M", param_hint=option)
+    return int(value * _UNITS[unit])
+
+
+def _tol(ctx, param, value):
+    """``--tol``, checked by the solver options that own its limits."""
+    if value is None:
+        return None
+    try:
+        SolverOptions(tol=value)
+    except InputError as exc:
+        raise click.BadParameter(f"{exc.message} (got {value!r})", param_hint="--tol") from None
+    return value
+
+
+def _size(ctx, param, value):
+    return None if value is None else parse_size(value)
 
 
 json_option = click.option("--json", "as_json", is_flag=True,
@@ -25,17 +106,25 @@ scenario_option = click.option(
     help="Scenario YAML (version 1): goal, sources, robots, options.")
 planner_option = click.option(
     "--method", type=click.Choice(PLANNERS), default=None,
-    help="Path tracer: sfm (Eq. 19-21), fdc (SFM + Eq. 22-24), or streamline "
-         "(continuous, any-angle). Default: the scenario's, else streamline.")
+    help="Path tracer: shortest (the shortest of the paths along which phi falls, "
+         "Theorem 2; the default), sfm (Eq. 19-21), fdc (SFM + Eq. 22-24), or streamline "
+         "(continuous, any-angle). Default: the scenario's, else shortest.")
 max_memory_option = click.option(
-    "--max-memory", type=str, default=None, metavar="SIZE",
+    "--max-memory", "max_memory", type=str, default=None, metavar="SIZE", callback=_size,
     help="Refuse a job whose estimated memory exceeds SIZE (e.g. 4G, 500M). "
          "Default: the memory available on this machine.")
+goal_option = click.option(
+    "--goal", metavar="X,Y", default=None, callback=_goal,
+    help="The sink, in the map's frame (grid: column,row; ROS: world metres).")
+start_option = click.option(
+    "--start", "start_args", multiple=True, metavar="X,Y[,THETA]", callback=_starts,
+    help="A start in the map's frame; repeatable.")
 
 
 def solver_options(f):
-    f = click.option("--tol", type=click.FloatRange(0, 0.5, min_open=True), default=None,
-                     help="Relative residual ||b - A phi|| / ||b|| to reach [1e-10].")(f)
+    f = click.option("--tol", type=float, default=None, callback=_tol,
+                     help="Relative residual ||b - A phi|| / ||b|| to reach, between 0 and 1 "
+                          "[1e-10].")(f)
     f = click.option("--solver", type=click.Choice(SOLVERS), default=None,
                      help="auto = multigrid (flexible CG, K-cycle); mam = the seed's "
                           "4-level cycles; sor = the seed's GSO; direct = sparse LU.")(f)

@@ -9,9 +9,16 @@ import click
 
 from ..errors import InputError
 from ..io.atomic import output_batch, preflight_outputs
-from .inputs import collect_starts, potential_and_scenario, refuse_overwrite_inputs
-from .options import common, json_option, planner_option, quiet_option, scenario_option
-from .outputs import write_plan_outputs
+from .inputs import collect_starts, refuse_overwrite_inputs, solution_and_scenario
+from .options import (
+    debug_option,
+    json_option,
+    planner_option,
+    quiet_option,
+    scenario_option,
+    start_option,
+)
+from .planning import PlanReport, plan_robots, planner_options, write_plan_files
 
 EPILOG = """\b
 Examples:
@@ -26,8 +33,7 @@ Examples:
               type=click.Path(dir_okay=False, path_type=str),
               help="A potential.npz written by 'fluidplan solve' or 'fluidplan run'.")
 @scenario_option
-@click.option("--start", "start_args", multiple=True, metavar="X,Y[,THETA]",
-              help="A start in the map's frame; repeatable.")
+@start_option
 @click.option("--starts", "starts_file", type=click.Path(dir_okay=False, path_type=str),
               default=None, help="CSV of starts with a header: x,y[,theta][,name].")
 @planner_option
@@ -38,7 +44,7 @@ Examples:
               help="Also draw the map, potential and paths into this PNG.")
 @json_option
 @quiet_option
-@common
+@debug_option
 def command(potential_path, scenario, start_args, starts_file, method, outdir, overlay, as_json,
             quiet):
     """Trace a path from every start down a saved potential, without solving again.
@@ -48,7 +54,7 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
     says why: unreachable, start_blocked, stuck, no_feasible_pose).
     """
     t0 = time.perf_counter()
-    pot, scen, frame = potential_and_scenario(potential_path, scenario)
+    solution, scen, frame = solution_and_scenario(potential_path, scenario)
     starts = collect_starts(frame, scen, start_args, starts_file)
     if not starts:
         raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "
@@ -57,9 +63,10 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
     targets = [out / "paths.csv", out / "summary.csv", overlay]
     refuse_overwrite_inputs(targets, [potential_path, scenario, starts_file])
     preflight_outputs(targets)
-    planner = scen.problem.planner if scen is not None else None
-    speed = scen.problem.speed if scen is not None else None
+    planner, speed = planner_options(scen, method)
+    paths = plan_robots(solution, starts, planner, speed, potential_path=potential_path,
+                        scenario_path=scenario)
     with output_batch():    # all of paths.csv, summary.csv and the overlay, or none
-        return write_plan_outputs(pot, starts, frame, out, method=method, planner=planner,
-                                  speed=speed, overlay=overlay, as_json=as_json,
-                                  quiet=quiet, t0=t0)
+        rows, outputs = write_plan_files(out, paths, solution, frame, overlay)
+    return PlanReport(paths, planner, frame, rows, outputs).emit(as_json=as_json, quiet=quiet,
+                                                                  t0=t0)

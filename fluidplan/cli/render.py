@@ -6,9 +6,9 @@ import click
 
 from ..errors import InputError
 from ..io.render import DEFAULT_LAYERS, SCALES, load_traces, parse_layers, render_overlay, save_png
-from .inputs import potential_and_scenario, refuse_overwrite_inputs
-from .options import common, json_option, quiet_option, scenario_option
-from .report import emit_json
+from .console import emit_json
+from .inputs import refuse_overwrite_inputs, solution_and_scenario
+from .options import debug_option, json_option, quiet_option, scenario_option
 
 LEGENDS = ("auto", "inside", "below", "none")
 
@@ -68,7 +68,7 @@ def _choice(text: str, choices, option: str) -> str:
 @scenario_option
 @json_option
 @quiet_option
-@common
+@debug_option
 def command(potential_path, paths_file, output, layers, scale_text, color_scale_text,
             legend_text, scenario, as_json, quiet):
     """Draw a saved potential, and optionally its paths, into a PNG.
@@ -84,7 +84,8 @@ def command(potential_path, paths_file, output, layers, scale_text, color_scale_
     scale = _parse_scale(scale_text)
     color_scale = _choice(color_scale_text, SCALES, "--color-scale")
     legend = _choice(legend_text, LEGENDS, "--legend")
-    pot, scen, frame = potential_and_scenario(potential_path, scenario)
+    solution, scen, frame = solution_and_scenario(potential_path, scenario)
+    pot = solution.point
     refuse_overwrite_inputs([output], [potential_path, paths_file, scenario])
     traces, warnings = [], []
     if paths_file is not None:

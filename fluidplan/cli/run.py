@@ -7,14 +7,15 @@ from pathlib import Path
 
 import click
 
-from ..api import solve
+from ..api import save_solution, solve
 from ..errors import ConvergenceError, InputError
 from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
-from .inputs import guard_memory, refuse_overwrite_inputs
-from .options import common, json_option, max_memory_option, quiet_option
-from .outputs import write_plan_outputs
-from .report import Progress
+from .console import Progress
+from .inputs import refuse_overwrite_inputs
+from .options import debug_option, json_option, max_memory_option, quiet_option
+from .planning import PlanReport, plan_robots, planner_options, write_plan_files
+from .resources import guard_memory
 
 EPILOG = """\b
 Examples:
@@ -31,7 +32,7 @@ Examples:
 @max_memory_option
 @json_option
 @quiet_option
-@common
+@debug_option
 def command(scenario, outdir, max_memory, as_json, quiet):
     """Solve the scenario's potential, plan every robot and start, draw the overlay.
 
@@ -52,16 +53,19 @@ def command(scenario, outdir, max_memory, as_json, quiet):
     guard_memory(problem, max_memory)
     progress = Progress("solving", quiet=quiet or as_json)
     try:
-        pot = solve(problem, callback=progress)
+        solution = solve(problem, callback=progress)
     except InputError as exc:               # e.g. Eq. (2) per region (seed's point model)
         raise exc.at(path=scenario) from None
     except ConvergenceError as exc:
         raise exc.at(path=scen.map.path) from None
     finally:
         progress.done()
+    planner, speed = planner_options(scen, None)
+    paths = plan_robots(solution, starts, planner, speed)
     with output_batch():    # the four outputs of a run are committed together, or none
-        pot.save(out / "potential.npz", map_path=scen.map.path)
-        return write_plan_outputs(pot, starts, scen.frame, out, planner=problem.planner,
-                                  speed=problem.speed, overlay=out / "overlay.png",
-                                  as_json=as_json, quiet=quiet, t0=t0,
-                                  extra_outputs={"potential": str(out / "potential.npz")})
+        save_solution(out / "potential.npz", solution, map_path=scen.map.path)
+        rows, outputs = write_plan_files(out, paths, solution, scen.frame,
+                                         out / "overlay.png")
+    outputs = {"potential": str(out / "potential.npz"), **outputs}
+    return PlanReport(paths, planner, scen.frame, rows, outputs).emit(as_json=as_json,
+                                                                       quiet=quiet, t0=t0)

@@ -6,19 +6,21 @@ import time
 
 import click
 
-from ..api import solve
+from ..api import save_solution, solve
 from ..errors import ConvergenceError, InputError
 from ..io.atomic import preflight_outputs
-from .inputs import guard_memory, refuse_overwrite_inputs, resolve_problem
+from .console import Progress, emit_json
+from .inputs import refuse_overwrite_inputs, resolve_problem
 from .options import (
-    common,
+    debug_option,
+    goal_option,
     json_option,
     max_memory_option,
     quiet_option,
     scenario_option,
     solver_options,
 )
-from .report import Progress, emit_json
+from .resources import guard_memory
 
 EPILOG = """\b
 Examples:
@@ -34,13 +36,12 @@ Examples:
 @scenario_option
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
               default="potential.npz", show_default=True, help="Where to write the potential.")
-@click.option("--goal", metavar="X,Y", default=None,
-              help="The sink, in the map's frame (grid: column,row; ROS: world metres).")
+@goal_option
 @solver_options
 @max_memory_option
 @json_option
 @quiet_option
-@common
+@debug_option
 def command(map_path, scenario, output, goal, solver, source_model, tol, max_memory, as_json,
             quiet):
     """Solve the fluid potential of MAP once and save it to potential.npz.
@@ -57,13 +58,13 @@ def command(map_path, scenario, output, goal, solver, source_model, tol, max_mem
     t0 = time.perf_counter()
     progress = Progress("solving", quiet=quiet or as_json)
     try:
-        pot = solve(problem, callback=progress)
+        solution = solve(problem, callback=progress)
     except (InputError, ConvergenceError) as exc:   # Eq. (2) per region, or no convergence
         where = scenario if scenario is not None and isinstance(exc, InputError) else map_file
         raise exc.at(path=where) from None
     finally:
         progress.done()
-    meta = pot.save(output, map_path=map_file)
+    meta = save_solution(output, solution, map_path=map_file)
     if as_json:
         emit_json({"output": output, **meta, "total_seconds": time.perf_counter() - t0})
     elif not quiet:

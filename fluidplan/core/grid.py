@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InputError, MapError
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED",
-           "label_regions", "is_union_of_regions"]
+           "label_regions", "is_union_of_regions", "cell_of", "cells_of", "wrap_degrees"]
 
 FREE = np.uint8(0)
 OCCUPIED = np.uint8(1)
@@ -238,8 +238,6 @@ class Frame:
         """A length in cells -> a length in frame units."""
         return np.asarray(cells, dtype=np.float64) * self.cell_size
 
-    def length_to_grid(self, length):
-        return np.asarray(length, dtype=np.float64) / self.cell_size
 
 
 def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
@@ -305,11 +303,30 @@ def is_union_of_regions(mask: np.ndarray, free: np.ndarray, seeds) -> bool:
     return len(held) == count
 
 
-def nearest_cell(col: float, row: float) -> tuple[int, int]:
-    """The cell ``(row, col)`` whose square ``[c-0.5, c+0.5)`` holds the point.
+def cell_of(x: float, y: float) -> tuple[int, int]:
+    """The cell ``(row, col)`` whose square ``[c-½, c+½) x [r-½, r+½)`` holds ``(x, y)``.
 
-    A non-finite point has no cell: it maps to ``(-1, -1)``, which is off every map.
+    ``x`` is the column and ``y`` the row (grid frame); the result is in array
+    order.  This is the one rounding rule of fluidplan.  A non-finite point has
+    no cell: it maps to ``(-1, -1)``, which is off every map.
     """
-    if not (math.isfinite(col) and math.isfinite(row)):
+    if not (math.isfinite(x) and math.isfinite(y)):
         return -1, -1
-    return int(math.floor(row + 0.5)), int(math.floor(col + 0.5))
+    return int(math.floor(y + 0.5)), int(math.floor(x + 0.5))
+
+
+def cells_of(x, y) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`cell_of` for arrays of finite points: ``(rows, cols)`` as ``int64``."""
+    rows = np.floor(np.asarray(y, dtype=np.float64) + 0.5).astype(np.int64)
+    cols = np.floor(np.asarray(x, dtype=np.float64) + 0.5).astype(np.int64)
+    return rows, cols
+
+
+def wrap_degrees(angle):
+    """An angle (or array of angles) in degrees, wrapped to ``[-180, 180)``.
+
+    A Python number gives a Python float; anything else a float64 array.
+    """
+    if isinstance(angle, (int, float)):
+        return (angle + 180.0) % 360.0 - 180.0
+    return (np.asarray(angle, dtype=np.float64) + 180.0) % 360.0 - 180.0

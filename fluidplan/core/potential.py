@@ -30,7 +30,8 @@ from ..errors import ModelError
 from .grid import Frame, OccupancyGrid
 from .problem import Endpoint, Problem, Robot, SolverOptions, check_balance
 
-__all__ = ["Potential", "solve_potential", "emission", "CONSTANT_RULE", "estimate_solve_bytes"]
+__all__ = ["Potential", "SourceTerm", "solve_potential", "source_term", "CONSTANT_RULE",
+           "estimate_solve_bytes"]
 
 CONSTANT_RULE = "phi = 0 at the strongest sink of each solved region"
 
@@ -75,12 +76,6 @@ class Potential:
     def goal_cells(self) -> list[tuple[int, int]]:
         return [s.cell for s in self.sinks]
 
-    def plan(self, starts, method: str = "shortest", **kwargs):
-        """Trace a path from every start; see :func:`fluidplan.core.descent.plan`."""
-        from .descent import plan as _plan
-
-        return _plan(self, starts, method=method, **kwargs)
-
 
 def _region_sinks(grid: OccupancyGrid, sinks) -> dict[int, list[Endpoint]]:
     by_region: dict[int, list[Endpoint]] = {}
@@ -93,12 +88,22 @@ def _region_sinks(grid: OccupancyGrid, sinks) -> dict[int, list[Endpoint]]:
     return by_region
 
 
-def emission(problem: Problem) -> tuple[np.ndarray, tuple[Endpoint, ...], dict]:
-    """The source term ``f`` of Eq. (7) on the grid, and the point sources used.
+@dataclass(frozen=True, eq=False)
+class SourceTerm:
+    """The source term ``f`` of Eq. (7) on the grid, and where it comes from.
 
-    Returns ``(f, sources, by_region)`` where ``f`` is ``H x W`` (0 off the
-    solved regions) and ``by_region`` maps each solved region label to its sinks.
+    ``f`` is ``H x W`` (0 off the solved regions); ``sources`` the point sources
+    used (none for the distributed model); ``by_region`` maps each solved region
+    label to its sinks.
     """
+
+    f: np.ndarray
+    sources: tuple[Endpoint, ...]
+    by_region: dict[int, list[Endpoint]]
+
+
+def source_term(problem: Problem) -> SourceTerm:
+    """The source term of ``problem``: sinks, and sources by its source model (Eq. 5-7)."""
     grid = problem.grid
     labels = grid.regions
     by_region = _region_sinks(grid, problem.sinks)
@@ -110,7 +115,7 @@ def emission(problem: Problem) -> tuple[np.ndarray, tuple[Endpoint, ...], dict]:
             drain = math.fsum(-s.rate for s in sinks)
             f[mask] += drain / float(mask.sum())     # b / |F| per cell
     else:
-        if problem.explicit_sources or problem.sources:
+        if problem.sources:
             sources = list(problem.sources)
             check_balance(sources, problem.sinks)
             for s in sources:
@@ -142,7 +147,7 @@ def emission(problem: Problem) -> tuple[np.ndarray, tuple[Endpoint, ...], dict]:
             f[s.cell] += s.rate
     for s in problem.sinks:
         f[s.cell] += s.rate
-    return f, tuple(sources), by_region
+    return SourceTerm(f, tuple(sources), by_region)
 
 
 def _unique_cells(robots: list[Robot]) -> list[Robot]:
@@ -161,7 +166,8 @@ def solve_potential(problem: Problem, *, solver: SolverOptions | None = None,
     t0 = time.perf_counter()
     grid = problem.grid
     opts = solver or problem.solver
-    f, sources, by_region = emission(problem)
+    term = source_term(problem)
+    f, sources, by_region = term.f, term.sources, term.by_region
     labels = grid.regions
     phi = np.full(grid.shape, np.nan)
     # the solvers (and scipy.sparse.linalg) load only when a solve happens: planning

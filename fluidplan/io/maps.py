@@ -75,8 +75,8 @@ import numpy as np
 
 from ..core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from ..errors import MapError
-from .system import available_memory
-from .yamlio import load_yaml
+from ..system import available_memory
+from .yaml_lines import load_yaml
 
 __all__ = ["OccupancyOptions", "LoadedMap", "load_map", "classify_shade", "MAX_CELLS",
            "MAP_MODES", "map_kind"]

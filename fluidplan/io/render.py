@@ -967,7 +967,7 @@ def load_traces(paths_file, potential, frame=None, shapes: dict | None = None,
     potential's map or ``x, y`` disagree with ``col, row`` (a paths file of
     another map); returns warnings (e.g. poses on obstacles) with the traces.
     """
-    from .tables import read_paths_csv
+    from .paths_csv import read_paths_csv
 
     table = read_paths_csv(paths_file)
     grid = potential.grid

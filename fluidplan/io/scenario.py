@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.grid import Frame, nearest_cell
+from ..core.grid import Frame, cell_of
 from ..core.problem import (
     PLANNERS,
     SOLVERS,
@@ -30,9 +30,9 @@ from ..core.problem import (
     check_balance,
 )
 from ..errors import InputError, MapError, ScenarioError
-from .csvio import read_starts
 from .maps import MAP_MODES, LoadedMap, OccupancyOptions, load_map
-from .yamlio import YamlDoc, load_yaml
+from .starts_csv import read_starts
+from .yaml_lines import YamlDoc, load_yaml
 
 __all__ = ["Scenario", "load_scenario", "check_point_on_map"]
 
@@ -142,7 +142,7 @@ def check_point_on_map(grid, frame: Frame, xy, what: str) -> tuple[float, float]
     if not (math.isfinite(col) and math.isfinite(row)):
         raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
                          value=list(xy))
-    r, c = nearest_cell(col, row)
+    r, c = cell_of(col, row)
     if not grid.in_bounds(r, c):
         raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
                          value=list(xy))
@@ -425,8 +425,7 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         problem = Problem(grid=grid, frame=frame, sinks=tuple(sinks), sources=tuple(sources),
                           source_model=model, solver=solver_opts, planner=planner_opts,
-                          speed=speed_opts, robots=tuple(robots),
-                          explicit_sources="sources" in data)
+                          speed=speed_opts, robots=tuple(robots))
     except InputError as exc:
         raise rd.fail(exc.message, tuple((exc.key or "").split(".")) if exc.key else ()) \
             from None

@@ -81,7 +81,7 @@ def test_plan_equals_plan_after_fresh_solve(cli, room_map, potential, tmp_path):
     r = cli("plan", "--reuse", pot, "--start", "3,3", "--start", "15,27", "-o", tmp_path / "a")
     assert r.code == 0
     fresh = fluidplan.solve_map(room_map[0], (35, 20))
-    paths = fresh.plan([(3, 3), (15, 27)])
+    paths = fluidplan.plan(fresh, [(3, 3), (15, 27)])
     rows = read_csv(tmp_path / "a" / "paths.csv")
     for p, name in zip(paths, ("start1", "start2"), strict=True):
         xs = np.array([float(r["col"]) for r in rows if r["path_id"] == name])

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from fluidplan.api import Potential
+from fluidplan.io.potential_npz import load_solution
 
 
 def test_solve_writes_a_valid_potential(cli, room_map, tmp_path):
@@ -15,11 +15,11 @@ def test_solve_writes_a_valid_potential(cli, room_map, tmp_path):
     r = cli("solve", path, "--goal", "35,20", "-o", out)
     assert r.code == 0, r.err
     assert "cells solved" in r.out and r.err == ""
-    pot = Potential.load(out)
+    sol, meta = load_solution(out)
+    pot = sol.point
     assert pot.phi.shape == free.shape
     assert np.isnan(pot.phi[3:5, 31:35]).all()           # the other region is not solved
     assert pot.phi[20, 35] == 0.0
-    meta = pot.meta
     for key in ("map_sha256", "sources", "sinks", "source_model", "solver", "iterations",
                 "residual", "seconds", "format_version"):
         assert key in meta

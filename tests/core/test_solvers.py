@@ -72,8 +72,7 @@ def test_unbalanced_rates_are_refused():
     free = np.ones((5, 5), bool)
     grid = OccupancyGrid.from_free(free)
     prob = Problem(grid=grid, frame=Frame.for_grid(grid), sinks=(Endpoint(0, 0, -1.0),),
-                   sources=(Endpoint(4, 4, 2.0),), source_model="point",
-                   explicit_sources=True)
+                   sources=(Endpoint(4, 4, 2.0),), source_model="point")
     with pytest.raises(ModelError, match="sum to zero"):
         solve_potential(prob)
 

@@ -28,7 +28,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from PIL import Image
 
-from fluidplan.core.grid import Frame, nearest_cell
+from fluidplan.core.grid import Frame, cell_of
 from fluidplan.errors import MapError
 from fluidplan.io import maps
 from fluidplan.io.maps import MAP_MODES, OccupancyOptions, load_map, map_kind
@@ -494,8 +494,8 @@ def test_world_frame_of_real_maps_by_hand():
     assert tuple(map(float, fw.from_grid(0, 607))) == pytest.approx((0.05, 0.05))
     assert tuple(map(float, fw.from_grid(565, 0))) == pytest.approx((56.55, 60.75))
     # A world point 0.09 m right, 0.01 m up of the origin lies in the bottom-left cell.
-    assert nearest_cell(*fw.to_grid(0.09, 0.01)) == (607, 0)
-    assert nearest_cell(*fw.to_grid(56.59, 60.79)) == (0, 565)
+    assert cell_of(*fw.to_grid(0.09, 0.01)) == (607, 0)
+    assert cell_of(*fw.to_grid(56.59, 60.79)) == (0, 565)
 
 
 def test_world_frame_with_yaw(tmp_path):
@@ -512,7 +512,7 @@ def test_world_frame_with_yaw(tmp_path):
     # Top-right cell (row 0, col 1): local (3, 5) m -> (-5, 3).
     x, y_ = fr.from_grid(1, 0)
     assert (float(x), float(y_)) == pytest.approx((-4.0, 5.0))
-    assert nearest_cell(*fr.to_grid(-4.0, 5.0)) == (0, 1)
+    assert cell_of(*fr.to_grid(-4.0, 5.0)) == (0, 1)
 
 
 def test_world_frame_round_trips_on_every_real_map():
@@ -527,7 +527,7 @@ def test_world_frame_round_trips_on_every_real_map():
             x, y = fr.from_grid(col, row)
             assert float(x) == pytest.approx(ox + (col + 0.5) * res)
             assert float(y) == pytest.approx(oy + (h - 1 - row + 0.5) * res)
-            assert nearest_cell(*fr.to_grid(x, y)) == (row, col)
+            assert cell_of(*fr.to_grid(x, y)) == (row, col)
 
 
 def test_bundled_ros_example_is_the_fixture():

@@ -12,22 +12,25 @@ from hypothesis import strategies as st
 from PIL import Image
 
 from fluidplan import gallery
-from fluidplan.api import Potential, solve
-from fluidplan.core.descent import Path as PlannedPath
+from fluidplan.api import solve
 from fluidplan.core.grid import Frame, OccupancyGrid
+from fluidplan.core.path import PlannedPath
+from fluidplan.core.planner import plan
 from fluidplan.core.potential import Potential as CorePotential
-from fluidplan.core.problem import Endpoint, Problem, Robot, Shape
+from fluidplan.core.problem import Endpoint, Problem, Robot
+from fluidplan.core.shapes import Shape
+from fluidplan.core.solution import Solution
 from fluidplan.errors import InputError
 from fluidplan.io import render as R
-from fluidplan.io.tables import write_paths_csv
+from fluidplan.io.paths_csv import write_paths_csv
 
 # -- fixtures ---------------------------------------------------------------------------
 
 
-def _solved(free, goal, **kw) -> Potential:
+def _solved(free, goal, **kw) -> CorePotential:
     grid = OccupancyGrid.from_free(free)
     return solve(Problem(grid=grid, frame=Frame.for_grid(grid),
-                         sinks=(Endpoint(float(goal[0]), float(goal[1]), -1.0),), **kw))
+                         sinks=(Endpoint(float(goal[0]), float(goal[1]), -1.0),), **kw)).point
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +45,7 @@ def room():
 @pytest.fixture(scope="module")
 def room_paths(room):
     starts = [Robot("a", 3.0, 3.0), Robot("b", 4.0, 26.0), Robot("c", 30.0, 4.0)]
-    paths = room.plan(starts)
+    paths = plan(Solution(room), starts)
     assert all(p.reached for p in paths)
     return paths
 
@@ -141,7 +144,8 @@ def test_map_layer_shows_free_occupied_unknown_distinctly():
     state[0, :] = state[-1, :] = state[:, 0] = state[:, -1] = 1
     state[3:5, 6:8] = 2
     grid = OccupancyGrid(state)
-    pot = solve(Problem(grid=grid, frame=Frame.for_grid(grid), sinks=(Endpoint(2, 2, -1.0),)))
+    pot = solve(Problem(grid=grid, frame=Frame.for_grid(grid),
+                        sinks=(Endpoint(2, 2, -1.0),))).point
     img = _px(R.render_overlay(pot, scale=2, layers="map", legend="none"))
     free_c, occ_c, unk_c = (tuple(img[2 * r, 2 * c]) for r, c in ((2, 2), (0, 0), (3, 6)))
     assert len({free_c, occ_c, unk_c}) == 3

@@ -28,10 +28,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import fluidplan
-from fluidplan.api import Potential
-from fluidplan.core.grid import Frame, OccupancyGrid
-from fluidplan.core.problem import Endpoint, Problem, Robot
+from fluidplan.api import load_solution, save_solution
+from fluidplan.core.path import Status
+from fluidplan.core.planner import Planner
+from fluidplan.core.problem import PlannerOptions, Robot
+from fluidplan.core.solution import Solution
+from tests.builders import solved_on
 from tests.helpers import check_path, largest_component
 
 METHODS = ("shortest", "sfm", "fdc", "streamline")
@@ -67,11 +69,8 @@ def maps(draw, max_side: int = 11):
     return free, region, (r, c)
 
 
-def solve_on(free: np.ndarray, goal: tuple[int, int]) -> Potential:
-    grid = OccupancyGrid.from_free(free)
-    problem = Problem(grid=grid, frame=Frame.for_grid(grid),
-                      sinks=(Endpoint(goal[1], goal[0], -1.0),))
-    return fluidplan.api.solve(problem)
+def plan(sol: Solution, robots, method="shortest", tighten=True):
+    return Planner(sol, PlannerOptions(method=method, tighten=tighten)).plan(robots)
 
 
 def every_cell(free: np.ndarray) -> list[Robot]:
@@ -80,8 +79,7 @@ def every_cell(free: np.ndarray) -> list[Robot]:
 
 def _no_pits(m):
     free, region, goal = m
-    pot = solve_on(free, goal)
-    phi = pot.phi
+    phi = solved_on(free, goal).point.phi
     assert np.array_equal(np.isfinite(phi), region)        # solved: exactly the goal's region
     assert phi[goal] == 0.0 and np.nanmin(phi) == 0.0
     h, w = free.shape
@@ -95,31 +93,32 @@ def _no_pits(m):
 
 def _valid_paths(m, method, tighten):
     free, region, goal = m
-    pot = solve_on(free, goal)
+    sol = solved_on(free, goal)
     robots = every_cell(free)
-    paths = pot.plan(robots, method=method, tighten_paths=tighten)
+    paths = plan(sol, robots, method, tighten)
     assert len(paths) == len(robots)
     for rb, p in zip(robots, paths, strict=True):
         cell = (int(rb.y), int(rb.x))
         if region[cell]:
-            assert p.status == "reached", (rb.name, p.status)
+            assert p.status == Status.REACHED, (rb.name, p.status)
             assert (p.x[0], p.y[0]) == (rb.x, rb.y)            # starts at its start
             problems = check_path(free, p.x, p.y, goal=goal)
             assert problems == [], (rb.name, method, tighten, problems)
             assert np.all(np.diff(p.time) >= 0)
         elif free[cell]:
-            assert p.status == "unreachable", (rb.name, p.status)
+            assert p.status == Status.UNREACHABLE, (rb.name, p.status)
         else:
-            assert p.status == "start_blocked", (rb.name, p.status)
+            assert p.status == Status.START_BLOCKED, (rb.name, p.status)
 
 
 def _sfm_descends(m):
     """Property 4 / Eq. (16): SFM moves to a lower cell every step."""
     free, region, goal = m
-    pot = solve_on(free, goal)
+    sol = solved_on(free, goal)
+    pot = sol.point
     robots = [rb for rb in every_cell(free) if region[int(rb.y), int(rb.x)]]
-    for p in pot.plan(robots, method="sfm", tighten_paths=False):
-        assert p.status == "reached"
+    for p in plan(sol, robots, "sfm", tighten=False):
+        assert p.status == Status.REACHED
         cols = p.x.astype(int)
         rows = p.y.astype(int)
         assert np.array_equal(cols, p.x) and np.array_equal(rows, p.y)   # poses are cells
@@ -131,15 +130,15 @@ def _sfm_descends(m):
 
 def _save_load(m, method):
     free, region, goal = m
-    pot = solve_on(free, goal)
+    sol = solved_on(free, goal)
     with tempfile.TemporaryDirectory() as d:
-        pot.save(Path(d) / "p.npz")
-        back = Potential.load(Path(d) / "p.npz")
-    np.testing.assert_array_equal(back.phi, pot.phi)
-    assert back.sinks == pot.sinks and back.grid.sha256 == pot.grid.sha256
+        save_solution(Path(d) / "p.npz", sol)
+        back = load_solution(Path(d) / "p.npz")
+    np.testing.assert_array_equal(back.point.phi, sol.point.phi)
+    assert back.point.sinks == sol.point.sinks and back.grid.sha256 == sol.grid.sha256
     robots = every_cell(free)
-    a = pot.plan(robots, method=method)
-    b = back.plan(robots, method=method)
+    a = plan(sol, robots, method)
+    b = plan(back, robots, method)
     for pa, pb in zip(a, b, strict=True):
         assert pa.status == pb.status
         for k in ("x", "y", "theta", "phi", "speed", "time"):

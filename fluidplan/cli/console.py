@@ -1,4 +1,4 @@
-"""Progress on stderr (terminals only) and results on stdout."""
+"""The console: progress on stderr (terminals only), results on stdout."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import time
 
 import click
 
-__all__ = ["Progress", "emit_json", "parse_size"]
+__all__ = ["Progress", "emit_json", "isatty"]
 
 
 class Progress:
@@ -20,7 +20,7 @@ class Progress:
 
     def __init__(self, label: str, *, quiet: bool = False, stream=None) -> None:
         self.stream = stream or sys.stderr
-        self.enabled = not quiet and _isatty(self.stream)
+        self.enabled = not quiet and isatty(self.stream)
         self.label = label
         self._last = 0.0
         self._shown = False
@@ -45,7 +45,7 @@ class Progress:
             self._shown = False
 
 
-def _isatty(stream) -> bool:
+def isatty(stream) -> bool:
     try:
         return stream.isatty()
     except (AttributeError, ValueError):
@@ -58,29 +58,9 @@ def emit_json(doc) -> None:
 
 def _default(o):
     """numpy values as JSON numbers and lists (as in potential files); anything else as text."""
-    from ..io.store import json_default
+    from ..io.potential_npz import json_default
 
     try:
         return json_default(o)
     except TypeError:
         return str(o)
-
-
-_UNITS = {"": 1, "B": 1, "K": 1 << 10, "KB": 1 << 10, "M": 1 << 20, "MB": 1 << 20,
-          "G": 1 << 30, "GB": 1 << 30, "T": 1 << 40, "TB": 1 << 40}
-
-
-def parse_size(text: str) -> int:
-    """``"4G"`` -> bytes; raises ``click.BadParameter``."""
-    t = text.strip().upper().replace("IB", "B")
-    num = t.rstrip("KMGTB")
-    unit = t[len(num):]
-    try:
-        value = float(num)
-    except ValueError:
-        raise click.BadParameter(f"{text!r} is not a size like 4G or 500M",
-                                 param_hint="--max-memory") from None
-    if unit not in _UNITS or value <= 0:
-        raise click.BadParameter(f"{text!r} is not a size like 4G or 500M",
-                                 param_hint="--max-memory")
-    return int(value * _UNITS[unit])

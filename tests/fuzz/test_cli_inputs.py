@@ -445,10 +445,11 @@ def _base_arrays() -> dict:
     from fluidplan.api import solve
     from fluidplan.core.grid import Frame, OccupancyGrid
     from fluidplan.core.problem import Endpoint, Problem
-    from fluidplan.io.store import potential_meta
+    from fluidplan.io.potential_npz import potential_meta
 
     grid = OccupancyGrid.from_free(room())
-    pot = solve(Problem(grid=grid, frame=Frame.for_grid(grid), sinks=(Endpoint(17, 12, -1.0),)))
+    pot = solve(Problem(grid=grid, frame=Frame.for_grid(grid),
+                        sinks=(Endpoint(17, 12, -1.0),))).point
     meta = json.dumps(potential_meta(pot), default=float)
     return {"phi": pot.phi, "free": grid.free.copy(), "state": grid.state.copy(),
             "meta": np.array(meta)}

@@ -21,21 +21,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Obstacles", "obstacles", "segments_valid", "points_free", "chebyshev_room", "EPS"]
+__all__ = ["BlockedFeatures", "blocked_features", "segments_valid", "points_free",
+           "chebyshev_clearance", "square_distances", "min_clearances", "EPS"]
 
 EPS = 1e-9
-#: chebyshev_room stops counting here (its lower bound is all a fast accept needs).
-ROOM_CAP = 48
+#: chebyshev_clearance stops counting here (its lower bound is all a fast accept needs).
+CLEARANCE_CAP = 48
 #: Work arrays of segments_valid are kept below this many samples per chunk.
 _CHUNK_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True, eq=False)
-class Obstacles:
-    """The blocked features of a grid (and, optionally, its free Chebyshev room)."""
+class BlockedFeatures:
+    """The blocked features of a grid (and, optionally, its Chebyshev clearance)."""
 
     features: np.ndarray            # (2H + 5) x (2W + 5) bool, with a blocked margin
-    room: np.ndarray | None = None  # chebyshev_room(free)
+    chebyshev: np.ndarray | None = None  # chebyshev_clearance(free)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -43,7 +44,7 @@ class Obstacles:
         return (fh - 5) // 2, (fw - 5) // 2
 
 
-def obstacles(free: np.ndarray, *, with_room: bool = True) -> Obstacles:
+def blocked_features(free: np.ndarray, *, with_chebyshev: bool = True) -> BlockedFeatures:
     """Blocked features of ``free`` (``True`` = free), with a blocked ring outside the map."""
     bp = np.pad(~np.asarray(free, dtype=bool), 1, constant_values=True)  # (H+2, W+2)
     h, w = bp.shape
@@ -52,7 +53,8 @@ def obstacles(free: np.ndarray, *, with_room: bool = True) -> Obstacles:
     f[2:-1:2, 1::2] = bp[:-1, :] | bp[1:, :]                              # horizontal edges
     f[1::2, 2:-1:2] = bp[:, :-1] | bp[:, 1:]                              # vertical edges
     f[2:-1:2, 2:-1:2] = bp[:-1, :-1] | bp[1:, :-1] | bp[:-1, 1:] | bp[1:, 1:]  # vertices
-    return Obstacles(features=f, room=chebyshev_room(free) if with_room else None)
+    cheb = chebyshev_clearance(free) if with_chebyshev else None
+    return BlockedFeatures(features=f, chebyshev=cheb)
 
 
 def _feature_index(u: np.ndarray, n: int) -> np.ndarray:
@@ -64,18 +66,18 @@ def _feature_index(u: np.ndarray, n: int) -> np.ndarray:
     return np.clip(idx, 0, n - 1).astype(np.int64)
 
 
-def points_blocked(obs: Obstacles, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def points_blocked(obs: BlockedFeatures, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """True where a point touches a blocked closed square; off the map counts as blocked."""
     f = obs.features
     return f[_feature_index(y + 1.0, f.shape[0]), _feature_index(x + 1.0, f.shape[1])]
 
 
-def points_free(obs: Obstacles, x, y) -> np.ndarray:
+def points_free(obs: BlockedFeatures, x, y) -> np.ndarray:
     """True where the point ``(x, y)`` touches only free squares."""
     return ~points_blocked(obs, np.asarray(x, float), np.asarray(y, float))
 
 
-def chebyshev_room(free: np.ndarray, cap: int = ROOM_CAP) -> np.ndarray:
+def chebyshev_clearance(free: np.ndarray, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Chebyshev distance (cells) from every cell to the nearest blocked cell or the outside.
 
     A free cell with value ``k`` is the centre of a ``(2k - 1)``-cell square of
@@ -85,12 +87,12 @@ def chebyshev_room(free: np.ndarray, cap: int = ROOM_CAP) -> np.ndarray:
     which keeps this to ``cap`` rounds of a separable 3 x 3 erosion.
     """
     free = np.asarray(free, dtype=bool)
-    room = np.zeros(free.shape, dtype=np.float64)
+    chebyshev = np.zeros(free.shape, dtype=np.float64)
     cur = free.copy()
     for k in range(1, cap + 1):
         if not cur.any():
             break
-        room[cur] = k
+        chebyshev[cur] = k
         # erode by one cell in the chessboard metric (the outside counts as blocked)
         nxt = cur.copy()
         nxt[1:, :] &= cur[:-1, :]
@@ -103,23 +105,23 @@ def chebyshev_room(free: np.ndarray, cap: int = ROOM_CAP) -> np.ndarray:
         tmp[:, 0] = False
         tmp[:, -1] = False
         cur = tmp
-    return room
+    return chebyshev
 
 
-def _free_radius(room: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    h, w = room.shape
+def _free_radius(chebyshev: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    h, w = chebyshev.shape
     c = np.floor(x + 0.5)
     r = np.floor(y + 0.5)
     inside = (c >= 0) & (c < w) & (r >= 0) & (r < h)
-    k = room[np.clip(r, 0, h - 1).astype(np.int64), np.clip(c, 0, w - 1).astype(np.int64)]
+    k = chebyshev[np.clip(r, 0, h - 1).astype(np.int64), np.clip(c, 0, w - 1).astype(np.int64)]
     off = np.maximum(np.abs(x - c), np.abs(y - r))
     return np.where(inside, k - 0.5 - off, -1.0)
 
 
-def segments_valid(obs: Obstacles, x0, y0, x1, y1) -> np.ndarray:
+def segments_valid(obs: BlockedFeatures, x0, y0, x1, y1) -> np.ndarray:
     """For each segment ``(x0, y0) -> (x1, y1)``: True if it touches no blocked square.
 
-    A segment covered by the free L∞ balls around its two ends (``obs.room``)
+    A segment covered by the free L∞ balls around its two ends (``obs.chebyshev``)
     is accepted without sampling.  Vectorised over segments; long segments
     are processed in chunks so memory stays bounded.
     """
@@ -132,9 +134,9 @@ def segments_valid(obs: Obstacles, x0, y0, x1, y1) -> np.ndarray:
     if k == 0:
         return out
     todo = np.arange(k)
-    if obs.room is not None:
+    if obs.chebyshev is not None:
         span = np.maximum(np.abs(x1 - x0), np.abs(y1 - y0))
-        ra, rb = _free_radius(obs.room, x0, y0), _free_radius(obs.room, x1, y1)
+        ra, rb = _free_radius(obs.chebyshev, x0, y0), _free_radius(obs.chebyshev, x1, y1)
         easy = (ra > 0) & (rb > 0) & (ra + rb > span + 1e-6)
         out[easy] = True
         todo = np.flatnonzero(~easy)
@@ -210,22 +212,22 @@ def _valid_chunk(obs, x0, y0, x1, y1, lmax):
 
 
 def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
-                     room: np.ndarray | None = None, cap: int = ROOM_CAP) -> np.ndarray:
+                     chebyshev: np.ndarray | None = None, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Exact distance from each cell centre to the nearest blocked square (or the outside).
 
     A blocked cell's square is ``[c ± ½] x [r ± ½]``; the outside of the map
-    counts as blocked.  The Chebyshev room ``k`` of a cell bounds the answer
+    counts as blocked.  The Chebyshev clearance ``k`` of a cell bounds the answer
     to ``[k - ½, (k - ½)√2]``, so only a window of that radius is searched,
-    cells of equal window size at once; rooms at the ``cap`` of
-    :func:`chebyshev_room` are measured against every blocked cell.
+    cells of equal window size at once; clearances at the ``cap`` of
+    :func:`chebyshev_clearance` are measured against every blocked cell.
     """
     free = np.asarray(free, dtype=bool)
-    if room is None:
-        room = chebyshev_room(free, cap)
+    if chebyshev is None:
+        chebyshev = chebyshev_clearance(free, cap)
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
     out = np.full(rows.size, np.inf)
-    k = room[rows, cols]
+    k = chebyshev[rows, cols]
     near = k < cap
     radius = np.where(near, np.ceil((k - 0.5) * np.sqrt(2.0) + 0.5), 1).astype(np.int64)
     pad = int(radius.max(initial=1)) + 1
@@ -244,7 +246,7 @@ def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
         out[sel] = best
     far = np.flatnonzero(~np.isfinite(out))
     if far.size:
-        # rooms beyond the cap: measure against every blocked cell (and the border)
+        # clearances beyond the cap: measure against every blocked cell (and the border)
         br, bc = np.nonzero(blocked)
         br, bc = br - pad, bc - pad
         for i in far:
@@ -255,15 +257,15 @@ def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
 
 
 def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds: np.ndarray,
-                   room: np.ndarray | None = None, cap: int = ROOM_CAP) -> np.ndarray:
+                   chebyshev: np.ndarray | None = None, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Smallest :func:`square_distances` over each group ``[bounds[j], bounds[j+1])`` of cells.
 
     Only the cells that can hold a group's minimum are measured: those whose
-    room lower bound does not exceed the group's smallest upper bound.
+    Chebyshev lower bound does not exceed the group's smallest upper bound.
     """
-    if room is None:
-        room = chebyshev_room(free, cap)
-    k = room[rows, cols]
+    if chebyshev is None:
+        chebyshev = chebyshev_clearance(free, cap)
+    k = chebyshev[rows, cols]
     lower = k - 0.5
     upper = np.where(k < cap, (k - 0.5) * np.sqrt(2.0), np.inf)
     lengths = np.diff(bounds)
@@ -271,7 +273,7 @@ def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds:
     cand = np.flatnonzero(lower <= best_upper + 1e-9)
     flat = rows[cand] * free.shape[1] + cols[cand]
     uniq, inv = np.unique(flat, return_inverse=True)
-    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1], room, cap)[inv]
+    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1], chebyshev, cap)[inv]
     group = np.repeat(np.arange(lengths.size), lengths)[cand]
     out = np.full(lengths.size, np.inf)
     np.minimum.at(out, group, d)

@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from ..core.grid import Frame
+from ._csvfmt import fixed_columns, join_columns, text_column
 from .atomic import atomic_write
-from .fastcsv import fixed_columns, join_columns, text_column
 
 __all__ = ["PATH_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv", "write_summary_csv",
            "summary_rows", "paths_csv_bytes", "read_paths_csv"]

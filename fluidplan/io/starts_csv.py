@@ -17,9 +17,9 @@ from pathlib import Path
 from ..core.grid import Frame
 from ..core.problem import Robot
 from ..errors import StartsError
-from .yamlio import read_text
+from .yaml_lines import read_text
 
-__all__ = ["read_starts", "parse_starts_text", "parse_point_arg", "START_COLUMNS"]
+__all__ = ["read_starts", "parse_starts_text", "START_COLUMNS", "MAX_COORDINATE"]
 
 START_COLUMNS = ("x", "y", "theta", "name")
 #: The largest coordinate we accept (beyond it, frame conversions overflow float64).
@@ -136,25 +136,3 @@ def read_starts(path: str | Path, frame: Frame, *, taken=()) -> list[Robot]:
     return parse_starts_text(text, frame, path=path, taken=taken)
 
 
-def parse_point_arg(text: str, *, option: str, allow_theta: bool) -> tuple[float, ...]:
-    """Parse ``X,Y`` or ``X,Y,THETA`` from the command line."""
-    parts = [p.strip() for p in text.split(",")]
-    sizes = (2, 3) if allow_theta else (2,)
-    form = "X,Y[,THETA]" if allow_theta else "X,Y"
-    if len(parts) not in sizes:
-        raise StartsError(f"{option} must be {form}", value=text)
-    vals = []
-    for p in parts:
-        try:
-            if "_" in p:
-                raise ValueError(p)
-            v = float(p)
-        except ValueError:
-            raise StartsError(f"{option} must be {form} with numbers", value=text) from None
-        if not math.isfinite(v):
-            raise StartsError(f"{option} values must be finite", value=text)
-        if abs(v) > MAX_COORDINATE:
-            raise StartsError(f"{option} values must be at most {MAX_COORDINATE:g} in size",
-                              value=text)
-        vals.append(v)
-    return tuple(vals)

@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fluidplan.io.fastcsv import MAX_ABS, fixed_column, join_columns, text_column
+from fluidplan.io._csvfmt import MAX_ABS, fixed_column, join_columns, text_column
 
 
 def _rows(matrix):
@@ -62,7 +62,7 @@ def test_empty_and_text_columns():
 
 
 def test_threaded_formatting_is_byte_identical(monkeypatch):
-    from fluidplan.io import fastcsv
+    from fluidplan.io import _csvfmt as fastcsv
 
     rng = np.random.default_rng(7)
     n = 300_000                                   # above the threading thresholds

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fluidplan.core.geometry import obstacles, points_free, segments_valid
+from fluidplan.core.collision import blocked_features, points_free, segments_valid
 
 
 def _touches_square(x0, y0, x1, y1, c, r) -> bool:
@@ -49,8 +49,8 @@ coord = st.one_of(st.integers(-2, 20).map(lambda k: k / 2.0),
 @given(maps, st.lists(st.tuples(coord, coord, coord, coord), min_size=1, max_size=12))
 def test_segments_valid_matches_exact_clipping(free, segs):
     seg = np.array(segs, dtype=np.float64)
-    for with_room in (False, True):
-        got = segments_valid(obstacles(free, with_room=with_room), *seg.T)
+    for with_chebyshev in (False, True):
+        got = segments_valid(blocked_features(free, with_chebyshev=with_chebyshev), *seg.T)
         want = [_brute(free, *s) for s in seg]
         for s, g, wv in zip(seg, got, want, strict=True):
             if g != wv:
@@ -65,7 +65,7 @@ def test_segments_valid_matches_exact_clipping(free, segs):
 
 def test_diagonal_through_a_blocked_corner_is_invalid():
     free = np.array([[1, 0], [1, 1]], dtype=bool)
-    obs = obstacles(free)
+    obs = blocked_features(free)
     # (0,0) -> (1,1) passes the shared corner of blocked (0,1)
     assert not segments_valid(obs, [0.0], [0.0], [1.0], [1.0])[0]
     assert segments_valid(obs, [0.0, 0.0], [0.0, 1.0], [0.0, 1.0], [1.0, 1.0]).all()

@@ -1,4 +1,5 @@
-"""What the machine can give us (memory), for the resource guards."""
+"""What the machine can give a job (standard library only): the io readers and the CLI's
+guards both ask here."""
 
 from __future__ import annotations
 

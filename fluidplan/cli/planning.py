@@ -1,0 +1,96 @@
+"""What ``plan`` and ``run`` share: planning options, the plan, its files and its report."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import click
+
+from ..core.path import PlannedPath, Status
+from ..core.planner import MissingShapeError, Planner
+from ..core.problem import PlannerOptions, SpeedOptions
+from ..core.solution import Solution
+from ..errors import InputError
+from ..io.paths_csv import write_paths_csv, write_summary_csv
+from .console import emit_json
+from .exitcodes import ExitCode
+
+__all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport"]
+
+
+def planner_options(scenario, method: str | None) -> tuple[PlannerOptions, SpeedOptions]:
+    """The scenario's planner and speed options (or the defaults), ``--method`` applied."""
+    planner = scenario.problem.planner if scenario is not None else PlannerOptions()
+    speed = scenario.problem.speed if scenario is not None else SpeedOptions()
+    if method is not None:
+        planner = replace(planner, method=method)
+    return planner, speed
+
+
+def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: SpeedOptions, *,
+                potential_path=None, scenario_path=None) -> list[PlannedPath]:
+    """Plan every robot; a shape the saved solution lacks names the command that adds it."""
+    try:
+        return Planner(solution, planner, speed).plan(robots)
+    except MissingShapeError as exc:
+        scen = scenario_path or "SCENARIO.yaml"
+        out = potential_path or "potential.npz"
+        raise InputError(f"{exc.message}; solve for it with: fluidplan solve -s {scen} -o {out}",
+                         path=potential_path) from None
+
+
+def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=None) -> tuple[
+        list[dict], dict[str, str]]:
+    """``paths.csv``, ``summary.csv`` and the overlay; returns the summary rows and outputs."""
+    goal = solution.point.sinks[0]
+    write_paths_csv(outdir / "paths.csv", paths, frame)
+    rows = write_summary_csv(outdir / "summary.csv", paths, frame,
+                             default_goal=(goal.x, goal.y))
+    outputs = {"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")}
+    if overlay is not None:
+        from ..io.render import render_overlay, save_png
+
+        save_png(render_overlay(solution.point, paths), overlay)
+        outputs["overlay"] = str(overlay)
+    return rows, outputs
+
+
+@dataclass
+class PlanReport:
+    """The outcome of a batch of paths: what stdout says, what stderr warns, the exit code."""
+
+    paths: list[PlannedPath]
+    planner: PlannerOptions
+    frame: object
+    rows: list[dict]
+    outputs: dict[str, str]
+
+    @property
+    def reached(self) -> int:
+        return sum(1 for p in self.paths if p.status == Status.REACHED)
+
+    @property
+    def exit_code(self) -> int:
+        ok = self.reached == len(self.paths)
+        return int(ExitCode.OK if ok else ExitCode.NOT_REACHED)
+
+    def emit(self, *, as_json: bool, quiet: bool, t0: float) -> int:
+        """Print the summary (or the JSON document) and the warnings; return the exit code."""
+        if as_json:
+            emit_json({"method": self.planner.method, "tighten": self.planner.tighten,
+                       "paths": self.rows, "reached": self.reached, "total": len(self.paths),
+                       "outputs": self.outputs, "frame": self.frame.kind,
+                       "seconds": time.perf_counter() - t0})
+        elif not quiet:
+            counts: dict[str, int] = {}
+            for p in self.paths:
+                counts[p.status] = counts.get(p.status, 0) + 1
+            detail = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+            click.echo(f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
+                       + ", ".join(self.outputs.values()))
+            for p in self.paths:
+                if p.status != Status.REACHED:
+                    click.echo(f"fluidplan: warning: {p.name}: {p.status}", err=True)
+        return self.exit_code

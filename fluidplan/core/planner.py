@@ -1,0 +1,273 @@
+"""The batch planner: a path from every start down a solution, point and shaped robots alike.
+
+Point robots descend the point potential (:mod:`fluidplan.core.tracing`), in
+batches; shaped robots descend their shape's configuration-space potential and
+follow it with 3-DOF poses (:mod:`fluidplan.core.shapes`).  Every start ends
+with a :class:`~fluidplan.core.path.Status`; a bad start never stops the
+others.  The planner never solves: a shape the solution lacks is an error.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..errors import InputError
+from .collision import min_clearances
+from .grid import cells_of, wrap_degrees
+from .path import PlannedPath, Status, failed_path
+from .potential import Potential
+from .problem import PlannerOptions, Robot, SpeedOptions
+from .shapes.cspace import ConfigurationSpace
+from .shapes.follow import PoseFollower
+from .shapes.footprint import footprint_clearance
+from .solution import ShapeSpace, Solution
+from .speed import speed_profile, speed_profiles
+from .tracing import (
+    DescentField,
+    resample,
+    successor_rule,
+    tighten,
+    walk_cells,
+    walk_streamlines,
+)
+
+__all__ = ["Planner", "plan", "BATCH", "MissingShapeError"]
+
+#: Starts are traced in batches of this many (bounds the history arrays).
+BATCH = 4096
+
+
+class MissingShapeError(InputError):
+    """A robot's shape has no configuration space in the solution (it was not solved for)."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        super().__init__(f"the potential was not solved for the shape of robot {robot.name!r} "
+                         f"({robot.shape.describe()})")
+
+
+class Planner:
+    """Traces paths on one :class:`~fluidplan.core.solution.Solution`.
+
+    The tracing state (successor tables, escapes, footprint tables) is kept
+    between calls, so planning more starts later reuses it.
+    """
+
+    def __init__(self, solution: Solution, options: PlannerOptions | None = None,
+                 speed: SpeedOptions | None = None) -> None:
+        self.solution = solution
+        self.options = options or PlannerOptions()
+        self.speed = speed or SpeedOptions()
+        self._fields: dict[int, DescentField] = {}
+        self._shaped: dict[tuple, tuple[ShapeSpace, ConfigurationSpace, PoseFollower]] = {}
+
+    def field(self, potential: Potential) -> DescentField:
+        """The tracing state of one of the solution's potentials."""
+        got = self._fields.get(id(potential))
+        if got is None:
+            got = self._fields[id(potential)] = DescentField(potential.phi, potential.goal_cells)
+        return got
+
+    def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
+        """A :class:`PlannedPath` for every robot (grid frame), in order."""
+        t0 = time.perf_counter()
+        point = self.solution.point
+        for rb in robots:
+            if rb.shape is not None and self.solution.space(rb.shape) is None:
+                raise MissingShapeError(rb)
+        field = self.field(point)
+        method = self.options.method
+        h, w = field.shape
+        results: list[PlannedPath | None] = [None] * len(robots)
+        todo = []
+        shaped: dict[tuple, list[int]] = {}
+        for i, rb in enumerate(robots):
+            r, c = rb.cell
+            if not (0 <= r < h and 0 <= c < w) or not point.grid.free[r, c]:
+                results[i] = failed_path(rb, Status.START_BLOCKED, method)
+            elif rb.shape is not None:
+                shaped.setdefault(rb.shape.key, []).append(i)
+            elif not field.solved[r, c]:
+                results[i] = failed_path(rb, Status.UNREACHABLE, method)
+            else:
+                todo.append(i)
+        for group in shaped.values():
+            paths = self._plan_shaped([robots[j] for j in group])
+            for i, p in zip(group, paths, strict=True):
+                results[i] = p
+        for b0 in range(0, len(todo), BATCH):
+            batch = todo[b0:b0 + BATCH]
+            for i, p in zip(batch, self._plan_points(field, [robots[i] for i in batch]),
+                            strict=True):
+                results[i] = p
+        for p in results:
+            p.info.setdefault("planner_seconds", time.perf_counter() - t0)
+        return results  # type: ignore[return-value]
+
+    # -- point robots -----------------------------------------------------------------
+    def _plan_points(self, field: DescentField, robots: list[Robot]) -> list[PlannedPath]:
+        opts = self.options
+        method = opts.method
+        w = field.w
+        tb = time.perf_counter()
+        steps_cap = opts.max_steps or 4 * int(field.solved.sum()) + 16
+        if method == "streamline":
+            sxy = np.array([[rb.x, rb.y] for rb in robots], dtype=np.float64)
+            traced = walk_streamlines(field, sxy, 2 * steps_cap)
+            xs = [t[0] for t in traced]
+            ys = [t[1] for t in traced]
+            fb = [t[2] for t in traced]
+            ok = [t[3] for t in traced]
+        else:
+            cells = np.array([rb.cell[0] * w + rb.cell[1] for rb in robots], dtype=np.int64)
+            seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho),
+                                      steps_cap)
+            xs = [(s % w).astype(np.float64) for s in seqs]
+            ys = [(s // w).astype(np.float64) for s in seqs]
+            # a path starts at the start itself, which may lie off its cell centre
+            for j, rb in enumerate(robots):
+                if xs[j][0] != rb.x or ys[j][0] != rb.y:
+                    xs[j] = np.concatenate([[rb.x], xs[j]])
+                    ys[j] = np.concatenate([[rb.y], ys[j]])
+        if opts.tighten:
+            sel = [j for j in range(len(robots)) if ok[j]]
+            tx, ty = tighten(field.obstacles, [xs[j] for j in sel], [ys[j] for j in sel])
+            for j, a, b in zip(sel, tx, ty, strict=True):
+                xs[j], ys[j] = a, b
+        per_start = (time.perf_counter() - tb) / max(len(robots), 1)
+        out: list[PlannedPath | None] = [None] * len(robots)
+        done = []
+        for j, rb in enumerate(robots):
+            if not ok[j]:
+                out[j] = failed_path(rb, Status.STUCK, method, xs[j], ys[j])
+                continue
+            if opts.tighten and opts.spacing:
+                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
+            done.append(j)
+        finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
+                                       [ys[j] for j in done], [fb[j] for j in done], per_start)
+        for j, p in zip(done, finished, strict=True):
+            out[j] = p
+        return out  # type: ignore[return-value]
+
+    def _profile_paths(self, field: DescentField, rbs: list[Robot], xs, ys, fallbacks,
+                       seconds: float) -> list[PlannedPath]:
+        """Potential, speed (Eq. 25), headings and clearance of many reached paths at once."""
+        if not rbs:
+            return []
+        h, w = field.shape
+        lengths = np.array([x.size for x in xs])
+        bounds = np.concatenate([[0], np.cumsum(lengths)])
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        rr, cc = cells_of(x, y)
+        rr, cc = np.clip(rr, 0, h - 1), np.clip(cc, 0, w - 1)
+        # the potential at a pose: bilinear where it can be, the cell's value otherwise
+        phi = _phi_at_cells(field, rr, cc)
+        pb = field.interpolate(field.phi_or_inf, x, y)
+        phi = np.where(np.isfinite(pb), pb, phi)
+        spd, tm = speed_profiles(x, y, phi, bounds, self.speed, field.reference_gradient,
+                                 self.solution.frame.cell_size)
+        # heading of the step arriving at each pose; the first pose: the start's theta or the
+        # heading of the first step
+        seg = np.degrees(np.arctan2(-np.diff(y), np.diff(x))) if x.size > 1 else np.zeros(0)
+        th = np.zeros(x.size)
+        th[1:] = seg
+        clearance = min_clearances(field.solved, rr, cc, bounds, field.obstacles.chebyshev)
+        out = []
+        method = self.options.method
+        for j, rb in enumerate(rbs):
+            a, b = bounds[j], bounds[j + 1]
+            t = th[a:b].copy()
+            if b - a >= 2:
+                t[0] = seg[a] if rb.theta is None else rb.theta
+            else:
+                t[:] = rb.theta if rb.theta is not None else 0.0
+            out.append(PlannedPath(name=rb.name, status=Status.REACHED, x=x[a:b], y=y[a:b],
+                                   theta=t, phi=phi[a:b], speed=spd[a:b], time=tm[a:b],
+                                   start=(rb.x, rb.y), goal=(float(cc[b - 1]), float(rr[b - 1])),
+                                   seconds=seconds, min_clearance=float(clearance[j]),
+                                   fallbacks=int(fallbacks[j]), method=method, shape=rb.shape))
+        return out
+
+    # -- shaped robots ----------------------------------------------------------------
+    def _shaped_planner(self, robot: Robot):
+        key = robot.shape.key
+        got = self._shaped.get(key)
+        if got is None:
+            space = self.solution.space(robot.shape)
+            cs = ConfigurationSpace(self.solution.grid.free, robot.shape, cfree=space.cfree)
+            got = self._shaped[key] = (space, cs, PoseFollower(cs))
+        return got
+
+    def _plan_shaped(self, robots: list[Robot]) -> list[PlannedPath]:
+        """Rigid robots of one shape: their potential's global path, then the 3-DOF follow."""
+        t0 = time.perf_counter()
+        space, cs, follower = self._shaped_planner(robots[0])
+        cpot = space.potential
+        out = []
+        for rb in robots:
+            r, c = rb.cell
+            tr = time.perf_counter()
+            if not space.cfree[r, c]:
+                p = failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped")
+                p.info["reason"] = "the robot fits in no heading at its start"
+                out.append(p)
+                continue
+            if cpot is None or not np.isfinite(cpot.phi[r, c]):
+                p = failed_path(rb, Status.UNREACHABLE, "shaped")
+                p.info["reason"] = space.reason or ("the start's free region of the "
+                                                    "configuration space holds no goal")
+                out.append(p)
+                continue
+            field = self.field(cpot)
+            cells, _, ok = walk_cells(field, np.array([r * field.w + c]),
+                                      successor_rule(field, "shortest"),
+                                      4 * int(field.solved.sum()) + 16)
+            seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
+            goal = seq[-1]
+            res = follower.follow((rb.x, rb.y, rb.theta), seq, goal)
+            if res.status != Status.REACHED:
+                p = failed_path(rb, res.status, "shaped", res.x, res.y)
+                p.theta = res.theta
+                p.fallbacks = res.searches
+                p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited)
+                out.append(p)
+                continue
+            x, y, th = res.x, res.y, res.theta
+            rr, cc = cells_of(x, y)
+            phi = _phi_at_cells(field, np.clip(rr, 0, field.h - 1), np.clip(cc, 0, field.w - 1))
+            # time: a turn on the spot takes as long as its farthest point's arc
+            dth = np.radians(np.abs(wrap_degrees(np.diff(th))))
+            ds = np.hypot(np.diff(x), np.diff(y))
+            eff = np.maximum(ds, dth * cs.fp.radius)
+            cum = np.concatenate([[0.0], np.cumsum(eff)])
+            spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
+                                    field.reference_gradient, self.solution.frame.cell_size)
+            clear = footprint_clearance(self.solution.grid.free, cs.fp.outline, x, y, th)
+            p = PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
+                            speed=spd, time=tm, start=(rb.x, rb.y),
+                            goal=(float(goal[1]), float(goal[0])),
+                            seconds=time.perf_counter() - tr, min_clearance=clear,
+                            fallbacks=res.searches, method="shaped", shape=rb.shape)
+            p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited,
+                          expansions=res.expansions, headings=cs.fp.K)
+            out.append(p)
+        for p in out:
+            p.info.setdefault("shape_seconds", time.perf_counter() - t0)
+        return out
+
+
+def _phi_at_cells(field: DescentField, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """φ of the cells (NaN where not solved)."""
+    phi = field.phi_or_inf[rows, cols]
+    return np.where(np.isfinite(phi), phi, np.nan)
+
+
+def plan(solution: Solution, robots: Sequence[Robot], options: PlannerOptions | None = None,
+         speed: SpeedOptions | None = None) -> list[PlannedPath]:
+    """Plan every robot on ``solution`` once (see :class:`Planner` to plan again later)."""
+    return Planner(solution, options, speed).plan(robots)

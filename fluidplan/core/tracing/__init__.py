@@ -1,0 +1,17 @@
+"""Tracing paths down a solved potential (seed §3-§5).
+
+``field``       φ, its masks, SFM (Eq. 19-21) and shortest-descent (Theorem 2) successors,
+                the flat-region escape (Property 2)
+``fdc``         the Flow Direction Correction, Eq. (22)-(24)
+``walk``        cell-to-cell walks of many starts at once
+``streamline``  the continuous flow ``-∇φ``, with SFM fallback
+``tighten``     pulling paths taut inside their corridor, pose spacing
+"""
+
+from .field import DescentField
+from .streamline import walk_streamlines
+from .tighten import resample, tighten
+from .walk import CELL_METHODS, successor_rule, walk_cells
+
+__all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
+           "tighten", "resample"]

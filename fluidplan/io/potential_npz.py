@@ -1,0 +1,500 @@
+"""``potential.npz``: save a solution, and load it back with every check.
+
+Keys (SPEC.md): ``phi`` (float64 H x W, NaN where not solved), ``free`` (bool
+H x W, the free cells as loaded), ``meta`` (a JSON string).  We also store
+``state`` (uint8: 0 free, 1 occupied, 2 unknown) so a render can tell unknown
+from occupied, and ``meta.phi_sha256``, the SHA-256 of ``phi``'s values.
+
+Each robot shape the solution was solved for adds ``shape<i>_cfree`` (bool
+H x W, its configuration space) and, when a goal cell lies in it,
+``shape<i>_phi`` (its potential); ``meta.shapes[i]`` says which shape (in
+cells, and in frame units), the hashes of both arrays, its sinks and how its
+solve went.  ``plan --reuse`` needs nothing else.
+
+Loading never unpickles, reads every array header before any data, refuses a
+member that declares another shape than ``meta.shape`` before allocating it,
+and refuses anything truncated, foreign, tampered with (the map against
+``meta.map_sha256``, each array against its hash), or inconsistent (``phi``
+finite exactly on the free regions of its sinks).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import re
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+from numpy.lib import format as npformat
+
+from .. import __version__
+from ..core.grid import Frame, OccupancyGrid, is_union_of_regions
+from ..core.potential import Potential
+from ..core.problem import SOURCE_MODELS, Endpoint
+from ..core.shapes.shape import Shape
+from ..core.solution import ShapeSpace, Solution
+from ..errors import InputError, PotentialFileError
+from .atomic import atomic_write
+from .maps import MAX_CELLS
+
+__all__ = ["save_solution", "load_solution", "solution_meta", "potential_meta", "phi_digest",
+           "json_default", "FORMAT", "FORMAT_VERSION"]
+
+FORMAT = "fluidplan-potential"
+FORMAT_VERSION = 1
+REQUIRED_META = ("format", "format_version", "map_sha256", "phi_sha256", "shape", "frame",
+                 "sinks", "source_model", "solver", "iterations", "residual")
+#: The largest ``meta`` document read (bytes of its UTF-32 array).
+MAX_META_BYTES = 64 * 2**20
+#: The solve facts kept from meta in a loaded potential's ``info``.
+INFO_KEYS = ("solver", "requested", "iterations", "residual", "tol", "stop", "seconds",
+             "constant", "regions")
+_SHAPE_MEMBER = re.compile(r"shape(\d+)_(cfree|phi)")
+
+
+def _endpoint_json(e: Endpoint, frame: Frame) -> dict:
+    x, y = frame.from_grid(e.x, e.y)
+    r, c = e.cell
+    return {"x": float(x), "y": float(y), "col": c, "row": r, "rate": e.rate}
+
+
+def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None) -> dict:
+    """The ``meta`` document of a point potential (SPEC.md)."""
+    frame = pot.frame
+    g = pot.grid
+    solved = pot.solved
+    n_solved = int(solved.sum())
+    meta = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "fluidplan_version": __version__,
+        "map": None if map_path is None else str(map_path),
+        "map_sha256": g.sha256,
+        "shape": [g.height, g.width],
+        "frame": frame.kind,
+        "resolution": g.resolution,
+        "origin": list(g.origin),
+        "unknown": "free" if g.unknown_is_free else "obstacle",
+        "source_model": pot.source_model,
+        "sinks": [_endpoint_json(s, frame) for s in pot.sinks],
+        "sources": ([_endpoint_json(s, frame) for s in pot.sources]
+                    if pot.source_model == "point" else
+                    {"distributed": True, "cells": n_solved,
+                     "rate_per_cell": (math.fsum(-s.rate for s in pot.sinks) / n_solved
+                                       if n_solved else 0.0)}),
+        "solved_cells": n_solved,
+        **pot.info,
+    }
+    if extra:
+        meta.update(extra)
+    meta["phi_sha256"] = phi_digest(pot.phi)    # checked on load: a changed phi is refused
+    return meta
+
+
+def _shape_meta(index: int, space: ShapeSpace, frame: Frame) -> dict:
+    entry = {
+        "index": index,
+        "shape": space.shape.scaled(frame.cell_size).describe(),   # frame units, for people
+        "shape_cells": space.shape.describe(),                     # exact, for matching
+        "solved": space.potential is not None,
+        "reason": space.reason,
+        "cfree_sha256": mask_digest(space.cfree),
+        "cfree_cells": int(np.count_nonzero(space.cfree)),
+    }
+    if space.potential is not None:
+        pot = space.potential
+        entry.update(sinks=[_endpoint_json(s, frame) for s in pot.sinks],
+                     phi_sha256=phi_digest(pot.phi), solved_cells=int(pot.solved.sum()),
+                     **{k: pot.info[k] for k in INFO_KEYS if k in pot.info})
+    return entry
+
+
+def solution_meta(solution: Solution, *, map_path=None, extra: dict | None = None) -> dict:
+    """The ``meta`` document of a solution: the point potential's, and ``shapes``."""
+    meta = potential_meta(solution.point, map_path=map_path, extra=extra)
+    meta["shapes"] = [_shape_meta(i, space, solution.frame)
+                      for i, space in enumerate(solution.shapes.values())]
+    return meta
+
+
+def save_solution(path, solution: Solution, *, map_path=None, extra: dict | None = None) -> dict:
+    """Write ``potential.npz`` atomically; returns the meta written."""
+    meta = solution_meta(solution, map_path=map_path, extra=extra)
+    text = json.dumps(meta, sort_keys=True, allow_nan=False, default=json_default)
+    grid = solution.grid
+    arrays = {"phi": np.ascontiguousarray(solution.point.phi, dtype=np.float64),
+              "free": np.ascontiguousarray(grid.free, dtype=bool),
+              "state": np.ascontiguousarray(grid.state, dtype=np.uint8)}
+    for i, space in enumerate(solution.shapes.values()):
+        arrays[f"shape{i}_cfree"] = np.ascontiguousarray(space.cfree, dtype=bool)
+        if space.potential is not None:
+            arrays[f"shape{i}_phi"] = np.ascontiguousarray(space.potential.phi,
+                                                           dtype=np.float64)
+    with atomic_write(path, "wb") as fh:
+        np.savez(fh, **arrays, meta=np.array(text))
+    return meta
+
+
+def json_default(o):
+    """``json.dumps``'s ``default`` for numpy scalars and arrays; anything else is an error."""
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def phi_digest(phi: np.ndarray) -> str:
+    """SHA-256 of ``phi``'s float64 values (little-endian, C order, NaN bits included)."""
+    return hashlib.sha256(np.ascontiguousarray(phi, dtype="<f8").tobytes()).hexdigest()
+
+
+def mask_digest(mask: np.ndarray) -> str:
+    """SHA-256 of a boolean mask's shape and bits."""
+    mask = np.asarray(mask, dtype=bool)
+    h = hashlib.sha256(f"{mask.shape[0]}x{mask.shape[1]}:".encode())
+    h.update(np.packbits(mask, axis=None).tobytes())
+    return h.hexdigest()
+
+
+# -- reading ---------------------------------------------------------------------------------
+
+def _fail(path, message):
+    return PotentialFileError(message, path=path)
+
+
+#: The arrays a potential file may hold besides the shape members, and the dtype of each.
+_ARRAYS = {"phi": np.dtype(np.float64), "free": np.dtype(np.bool_),
+           "state": np.dtype(np.uint8), "meta": None}
+_SHAPE_DTYPES = {"cfree": np.dtype(np.bool_), "phi": np.dtype(np.float64)}
+
+
+class _Member:
+    """One ``.npy`` member of the archive, its header read and checked, its data not yet."""
+
+    def __init__(self, path: Path, zf: zipfile.ZipFile, name: str, key: str, want) -> None:
+        self.path, self.zf, self.name, self.key = path, zf, name, key
+        with _reading(path, key):
+            with zf.open(name) as fh:
+                version = npformat.read_magic(fh)
+                if version == (1, 0):
+                    shape, fortran, dtype = npformat.read_array_header_1_0(fh)
+                elif version == (2, 0):
+                    shape, fortran, dtype = npformat.read_array_header_2_0(fh)
+                else:
+                    raise _fail(path, f"{key!r}: unsupported .npy version {version}")
+                offset = fh.tell()
+        if dtype.hasobject:
+            raise _fail(path, f"{key!r} holds Python objects; a potential never does")
+        if want is not None and dtype != want:
+            raise _fail(path, f"{key!r} must be {want}, found {dtype}")
+        if want is None and (dtype.kind not in "US" or shape != ()):
+            raise _fail(path, f"key {key!r} must be a JSON string")
+        count = math.prod(shape)
+        if count > MAX_CELLS:
+            raise _fail(path, f"{key!r} claims shape {shape}, more than the {MAX_CELLS} "
+                              "cells a map may have")
+        self.shape, self.fortran, self.dtype, self.offset = shape, fortran, dtype, offset
+        self.nbytes = count * dtype.itemsize
+        have = zf.getinfo(name).file_size - offset
+        if have != self.nbytes:
+            raise _fail(path, f"truncated or corrupt potential file: {key!r} should hold "
+                              f"{self.nbytes} bytes for shape {shape}, the file has {have}")
+
+    def read(self) -> np.ndarray:
+        buf = bytearray(self.nbytes)
+        view = memoryview(buf)
+        got = 0
+        with _reading(self.path, self.key):
+            with self.zf.open(self.name) as fh:
+                fh.read(self.offset)                     # the header, checked before
+                while got < self.nbytes:
+                    n = fh.readinto(view[got:])
+                    if not n:
+                        break
+                    got += n
+        if got != self.nbytes:
+            raise _fail(self.path, f"truncated or corrupt potential file: {self.key!r} ends "
+                                   "early")
+        arr = np.frombuffer(buf, dtype=self.dtype)
+        return arr.reshape(self.shape, order="F" if self.fortran else "C")
+
+
+class _reading:
+    """Turns the ways reading an archive member can fail into one-line file errors."""
+
+    def __init__(self, path: Path, key: str) -> None:
+        self.path, self.key = path, key
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        if exc is None or isinstance(exc, PotentialFileError):
+            return False
+        path = self.path
+        if isinstance(exc, (zipfile.BadZipFile, EOFError, zlib.error)):
+            raise _fail(path, f"truncated or corrupt potential file ({exc})") from None
+        if isinstance(exc, (ValueError, TypeError, SyntaxError)):   # a malformed .npy header
+            raise _fail(path, f"{self.key!r} is not a readable .npy array ({exc})") from None
+        if isinstance(exc, NotImplementedError):           # e.g. an unsupported compression
+            raise _fail(path, f"cannot read potential file ({exc})") from None
+        if isinstance(exc, OSError):
+            raise _fail(path, f"cannot read potential file ({exc.strerror or exc})") from None
+        return False
+
+
+def _members(path: Path, zf: zipfile.ZipFile) -> dict[str, _Member]:
+    """Every member the format knows, headers checked; the shape members keyed ``i_kind``."""
+    names = {n[:-4]: n for n in zf.namelist() if n.endswith(".npy")}
+    for k in ("phi", "free", "meta"):
+        if k not in names:
+            raise _fail(path, f"not a fluidplan potential: key {k!r} is missing")
+    out = {}
+    for key, name in names.items():
+        if key in _ARRAYS:
+            out[key] = _Member(path, zf, name, key, _ARRAYS[key])
+        elif (m := _SHAPE_MEMBER.fullmatch(key)) is not None:
+            out[key] = _Member(path, zf, name, key, _SHAPE_DTYPES[m.group(2)])
+    return out
+
+
+def _meta_number(path, meta, key, *, integer=False, minimum=None, where="meta"):
+    v = meta[key]
+    ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+    if isinstance(v, bool) or not ok or not math.isfinite(v) or (
+            minimum is not None and v < minimum):
+        kind = "a non-negative integer" if integer else "a finite number"
+        raise _fail(path, f"{where}.{key} must be {kind} (got {v!r:.40})")
+
+
+def _check_endpoints(path, points, where: str) -> None:
+    for e in points:
+        if not isinstance(e, dict):
+            raise _fail(path, f"{where} must be {{col, row, rate}} objects")
+        for k in ("col", "row", "rate"):
+            v = e.get(k)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise _fail(path, f"{where}: {k!r} must be a finite number "
+                                  f"(got {v!r:.40})")
+
+
+def _check_meta(path, meta: dict) -> None:
+    """Types and values of the meta keys that loading and reporting rely on."""
+    for k in REQUIRED_META:
+        if k not in meta:
+            hint = " (written before fluidplan checked phi; solve again)" if (
+                k == "phi_sha256") else ""
+            raise _fail(path, f"meta has no {k!r}{hint}")
+    shape = meta["shape"]
+    if (not isinstance(shape, list) or len(shape) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0
+                       for v in shape)):
+        raise _fail(path, f"meta.shape must be [height, width] (got {shape!r:.40})")
+    if meta["source_model"] not in SOURCE_MODELS:
+        raise _fail(path, f"meta.source_model must be one of {', '.join(SOURCE_MODELS)} "
+                          f"(got {meta['source_model']!r:.40})")
+    if meta["frame"] not in ("grid", "world"):
+        raise _fail(path, f"meta.frame must be grid or world (got {meta['frame']!r:.40})")
+    if meta.get("unknown", "obstacle") not in ("free", "obstacle"):
+        raise _fail(path, f"meta.unknown must be free or obstacle (got {meta['unknown']!r:.40})")
+    if not isinstance(meta["solver"], str):
+        raise _fail(path, "meta.solver must be a string")
+    _meta_number(path, meta, "iterations", integer=True, minimum=0)
+    _meta_number(path, meta, "residual", minimum=0)
+    if not isinstance(meta["phi_sha256"], str):
+        raise _fail(path, "meta.phi_sha256 must be a string")
+    sinks = meta["sinks"]
+    if not isinstance(sinks, list) or not sinks:
+        raise _fail(path, "meta.sinks must be a non-empty list")
+    points = list(sinks)
+    if meta["source_model"] == "point" and isinstance(meta.get("sources"), list):
+        points += meta["sources"]
+    _check_endpoints(path, points, "meta sinks/sources")
+    if any(e["rate"] >= 0 for e in sinks):
+        raise _fail(path, "meta.sinks: a sink's rate must be negative")
+    shapes = meta.get("shapes", [])
+    if not isinstance(shapes, list):
+        raise _fail(path, "meta.shapes must be a list")
+    for i, entry in enumerate(shapes):
+        where = f"meta.shapes[{i}]"
+        if not isinstance(entry, dict) or entry.get("index") != i:
+            raise _fail(path, f"{where} must be an object with index {i}")
+        if not isinstance(entry.get("solved"), bool):
+            raise _fail(path, f"{where}.solved must be true or false")
+        for k in ("cfree_sha256", "reason") + (("phi_sha256",) if entry["solved"] else ()):
+            if not isinstance(entry.get(k), str):
+                raise _fail(path, f"{where}.{k} must be a string")
+        if not isinstance(entry.get("shape_cells"), dict):
+            raise _fail(path, f"{where}.shape_cells must be a shape")
+        if entry["solved"]:
+            got = entry.get("sinks")
+            if not isinstance(got, list) or not got:
+                raise _fail(path, f"{where}.sinks must be a non-empty list")
+            _check_endpoints(path, got, f"{where}.sinks")
+            _meta_number(path, entry, "iterations", integer=True, minimum=0, where=where)
+            _meta_number(path, entry, "residual", minimum=0, where=where)
+
+
+def _read_meta(path: Path, member: _Member) -> dict:
+    if member.nbytes > MAX_META_BYTES:
+        raise _fail(path, f"key 'meta' is {member.nbytes} bytes, more than the "
+                          f"{MAX_META_BYTES} a potential's meta may have")
+    try:
+        meta = json.loads(str(member.read()))
+    except json.JSONDecodeError as exc:
+        raise _fail(path, f"key 'meta' is not valid JSON ({exc.msg})") from None
+    except RecursionError:
+        raise _fail(path, "key 'meta' is not valid JSON (nested too deeply)") from None
+    if not isinstance(meta, dict):
+        raise _fail(path, "key 'meta' must be a JSON object")
+    if meta.get("format") != FORMAT:
+        raise _fail(path, f"not a fluidplan potential (meta.format is "
+                          f"{meta.get('format')!r:.40})")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise _fail(path, f"unsupported potential format version "
+                          f"{meta.get('format_version')!r:.20} (this fluidplan reads version "
+                          f"{FORMAT_VERSION})")
+    _check_meta(path, meta)
+    return meta
+
+
+def _check_solved(path, phi: np.ndarray, free: np.ndarray, sinks, grid: OccupancyGrid,
+                  digest: str, what: str) -> np.ndarray:
+    """Check ``phi`` against ``digest``, and that it is finite exactly on the regions of
+    ``free`` that hold ``sinks``; returns the solved mask."""
+    if phi_digest(phi) != digest:
+        raise _fail(path, f"{what} does not match its meta.phi_sha256 (the file was altered "
+                          "or damaged)")
+    solved = np.isfinite(phi)
+    if np.any(np.isinf(phi)):
+        raise _fail(path, f"{what} holds infinite values")
+    if np.any(solved & ~free):
+        raise _fail(path, f"{what} has values on cells that are not free")
+    if not solved.any():
+        raise _fail(path, f"{what} has no solved cell")
+    for s in sinks:
+        r, c = s.cell
+        if not (grid.in_bounds(r, c) and solved[r, c]):
+            raise _fail(path, f"a sink of {what} lies outside the solved cells")
+    # the solved cells are exactly the free regions that hold a sink (finite there, NaN
+    # everywhere else): a hole or an island of values means the file is not a solve
+    if not is_union_of_regions(solved, free, [s.cell for s in sinks]):
+        raise _fail(path, f"{what} is not finite on exactly the free regions of its sinks "
+                          "(the file was altered)")
+    return solved
+
+
+def _shape_spaces(path: Path, members: dict[str, _Member], meta: dict, point: Potential
+                  ) -> dict[tuple, ShapeSpace]:
+    spaces: dict[tuple, ShapeSpace] = {}
+    grid, frame = point.grid, point.frame
+    for i, entry in enumerate(meta.get("shapes", [])):
+        where = f"meta.shapes[{i}]"
+        try:
+            d = dict(entry["shape_cells"])
+            kind = d.pop("type", None)
+            shape = Shape(kind, **d)
+        except (InputError, TypeError, ValueError) as exc:
+            raise _fail(path, f"{where}.shape_cells is not a shape "
+                              f"({getattr(exc, 'message', exc)})") from None
+        cfree_key, phi_key = f"shape{i}_cfree", f"shape{i}_phi"
+        if cfree_key not in members:
+            raise _fail(path, f"{where} has no array {cfree_key!r}")
+        if entry["solved"] != (phi_key in members):
+            raise _fail(path, f"{where}.solved is {entry['solved']} but the array {phi_key!r} "
+                              f"is {'missing' if entry['solved'] else 'there'}")
+        cfree = members[cfree_key].read()
+        if mask_digest(cfree) != entry["cfree_sha256"]:
+            raise _fail(path, f"{cfree_key!r} does not match its cfree_sha256 (the file was "
+                              "altered or damaged)")
+        if np.any(cfree & ~grid.free):
+            raise _fail(path, f"{cfree_key!r} has cells that are not free on the map")
+        potential = None
+        if entry["solved"]:
+            phi = members[phi_key].read()
+            sinks = tuple(_endpoint_from(e) for e in entry["sinks"])
+            cgrid = grid.with_free(cfree)
+            _check_solved(path, phi, cfree, sinks, cgrid, entry["phi_sha256"], repr(phi_key))
+            potential = Potential(phi=phi, grid=cgrid, frame=frame, sinks=sinks,
+                                  source_model="distributed",
+                                  info={k: entry[k] for k in INFO_KEYS if k in entry})
+        if shape.key in spaces:
+            raise _fail(path, f"{where} repeats the shape of an earlier entry")
+        spaces[shape.key] = ShapeSpace(shape, cfree, potential, entry["reason"])
+    return spaces
+
+
+def load_solution(path) -> tuple[Solution, dict]:
+    """Load and validate ``potential.npz``; returns ``(solution, meta)``."""
+    path = Path(path)
+    if not path.exists():
+        raise _fail(path, "potential file not found")
+    if path.is_dir():
+        raise _fail(path, "potential file is a directory")
+    try:
+        zf = zipfile.ZipFile(path)
+    except zipfile.BadZipFile as exc:
+        raise _fail(path, f"truncated or corrupt potential file ({exc})") from None
+    except OSError as exc:
+        raise _fail(path, f"cannot read potential file ({exc.strerror or exc})") from None
+    with zf:
+        members = _members(path, zf)
+        meta = _read_meta(path, members.pop("meta"))
+        h, w = meta["shape"]
+        for key, m in members.items():
+            if m.shape != (h, w):
+                if key == "phi" and len(m.shape) == 2:
+                    raise _fail(path, f"'phi' is {m.shape[0]} x {m.shape[1]} but meta.shape "
+                                      f"says {meta['shape']}")
+                raise _fail(path, f"{key!r} must be a {h} x {w} array like the map, found "
+                                  f"shape {m.shape}")
+        phi, free = members["phi"].read(), members["free"].read()
+        state = members["state"].read() if "state" in members else None
+        point = _point_potential(path, meta, phi, free, state)
+        spaces = _shape_spaces(path, members, meta, point)
+    return Solution(point, spaces), meta
+
+
+def _point_potential(path: Path, meta: dict, phi, free, state) -> Potential:
+    if state is not None and state.max(initial=0) > 2:
+        raise _fail(path, "'state' must be a uint8 array of 0/1/2 of phi's shape")
+    unknown_free = meta.get("unknown") == "free"
+    if state is None:
+        state = np.where(free, 0, 1).astype(np.uint8)
+    try:
+        grid = OccupancyGrid(state, unknown_is_free=unknown_free,
+                             resolution=meta.get("resolution"),
+                             origin=tuple(meta.get("origin") or (0.0, 0.0, 0.0)),
+                             source=str(path))
+    except InputError as exc:
+        raise _fail(path, f"meta is inconsistent ({exc.message})") from None
+    except (TypeError, ValueError) as exc:
+        raise _fail(path, f"meta.resolution/origin are malformed ({exc})") from None
+    if not np.array_equal(grid.free, free):
+        raise _fail(path, "'free' does not match 'state' (the file was altered)")
+    if grid.sha256 != meta["map_sha256"]:
+        raise _fail(path, "the map in the file does not match its meta.map_sha256 "
+                          "(the file was altered)")
+    try:
+        frame = Frame.for_grid(grid, meta["frame"])
+    except InputError as exc:
+        raise _fail(path, f"meta is inconsistent ({exc.message})") from None
+    sinks = tuple(_endpoint_from(e) for e in meta["sinks"])
+    sources = ()
+    if meta["source_model"] == "point" and isinstance(meta.get("sources"), list):
+        sources = tuple(_endpoint_from(e) for e in meta["sources"])
+    _check_solved(path, phi, free, sinks, grid, meta["phi_sha256"], "'phi'")
+    info = {k: meta[k] for k in INFO_KEYS if k in meta}
+    return Potential(phi=phi, grid=grid, frame=frame, sinks=sinks, sources=sources,
+                     source_model=meta["source_model"], info=info)
+
+
+def _endpoint_from(e: dict) -> Endpoint:
+    return Endpoint(float(e["col"]), float(e["row"]), float(e["rate"]))

@@ -1,0 +1,42 @@
+"""The configuration space of a shape: where it fits in some heading."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fluidplan.core.shapes import Shape
+from fluidplan.core.shapes.cspace import ConfigurationSpace
+from tests.builders import three_rooms
+
+RECT = Shape("rectangle", length=10, width=3)
+BIG = Shape("rectangle", length=9, width=8)
+
+
+def test_configuration_space_grows_obstacles_by_what_cannot_pass():
+    free = three_rooms()
+    cfree = ConfigurationSpace(free, RECT).cfree
+    assert cfree[20, 36]                      # the 10 x 3 robot fits in the door, turned
+    assert not cfree[4, 4]                    # but not with its centre in a corner
+    big = ConfigurationSpace(free, BIG).cfree
+    assert big[19, 19] and big[55, 55]        # rooms A and C hold it ...
+    assert not big[20, 36] and not big[36, 52]  # ... the doors do not
+
+
+def test_a_disc_fits_where_some_lattice_position_keeps_its_radius():
+    # a 5-cell-radius disc grown by the margin (0.2) in an open room whose wall squares end
+    # at 0.5 and 38.5.  Cell r fits when one of its lattice positions r + {0, 1/4, 1/2, 3/4}
+    # keeps 5.2 from both: r + 3/4 - 0.5 >= 5.2 gives r >= 5, and r <= 38.5 - 5.2 gives r <= 33
+    free = np.zeros((40, 40), bool)
+    free[1:39, 1:39] = True
+    cs = ConfigurationSpace(free, Shape("circle", radius=5.0))
+    rows, cols = np.nonzero(cs.cfree)
+    assert (rows.min(), rows.max(), cols.min(), cols.max()) == (5, 33, 5, 33)
+    assert cs.cfree[5:34, 5:34].all()
+
+
+def test_a_given_configuration_space_is_used_as_it_is():
+    free = three_rooms()
+    mine = np.zeros_like(free)
+    mine[10, 10] = True
+    cs = ConfigurationSpace(free, RECT, cfree=mine)
+    assert cs.cfree is not None and cs.cfree.sum() == 1 and cs.cfree[10, 10]

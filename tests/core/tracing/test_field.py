@@ -1,0 +1,97 @@
+"""The descent field: SFM (Eq. 19-21), shortest descent (Theorem 2), escape (Property 2)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fluidplan import gallery
+from fluidplan.core.tracing import DescentField, successor_rule, walk_cells
+from tests.builders import solved_on
+
+
+def walk(field, start, method="sfm", rho=3.0):
+    seqs, _, ok = walk_cells(field, np.array([start[0] * field.w + start[1]]),
+                             successor_rule(field, method, rho), 1000)
+    return [divmod(int(v), field.w) for v in seqs[0]], ok[0]
+
+
+def test_sfm_takes_the_steepest_distance_weighted_drop():
+    phi = np.array([[9.0, 9.0, 9.0],
+                    [9.0, 5.0, 4.2],
+                    [9.0, 3.0, 9.0]])
+    f = DescentField(phi, [(2, 1)])
+    g = f.neighbour_drops(np.array([1]), np.array([1]))[0]
+    # moves: E, N, W, S, NE, NW, SW, SE; xi = 1 on axes, 1/sqrt(2) on diagonals (Eq. 21)
+    d = -4.0 / math.sqrt(2)
+    np.testing.assert_allclose(g, [0.8, -4.0, -4.0, 2.0, d, d, d, d])
+    assert f.sfm_successor[1 * 3 + 1] == 2 * 3 + 1                # Eq. (19): argmax is S
+
+
+def test_sfm_successor_table_by_hand():
+    # a 2 x 3 ramp falling to the sink in the top-right corner
+    phi = np.array([[2.0, 1.0, 0.0],
+                    [3.0, 2.0, 1.0]])
+    f = DescentField(phi, [(0, 2)])
+    # (0,0): E drops 1; (0,1): E 1; (1,0): E 1, N 1, NE 2/sqrt2 = 1.41 -> NE; (1,1): NE 1.41;
+    # (1,2): N 1; the sink has none
+    assert f.sfm_successor.tolist() == [1, 2, -1, 1, 2, 2]
+
+
+def test_diagonal_steps_never_cut_corners():
+    # the lowest neighbour is diagonal, but one of its side cells is blocked
+    phi = np.array([[np.nan, 0.0],
+                    [5.0, 4.0]])
+    f = DescentField(phi, [(0, 1)])
+    assert f.sfm_successor[1 * 2 + 0] == 1 * 2 + 1                # E, not the diagonal NE
+    g = f.neighbour_drops(np.array([1]), np.array([0]))[0]
+    assert g[4] == -np.inf
+
+
+def test_shortest_descent_takes_the_fewest_steps_theorem_2():
+    # from (2, 0) SFM takes the steep first step down (to (2, 1)) and then walks the long
+    # way; the shortest path along which phi falls goes diagonally
+    phi = np.array([[2.0, 1.0, 0.0],
+                    [3.0, 2.5, 1.5],
+                    [4.0, 2.8, 2.6]])
+    f = DescentField(phi, [(0, 2)])
+    assert f.shortest_successor[2 * 3 + 0] in (1 * 3 + 1,)        # NE onto (1, 1)
+    cells, ok = walk(f, (2, 0), "shortest")
+    assert ok and cells == [(2, 0), (1, 1), (0, 2)]
+    np.testing.assert_allclose(f.descent_length[2 * 3 + 0], 2 * math.sqrt(2))
+
+
+def test_sfm_descends_strictly_property_4():
+    free = gallery.caves(64, 64, seed=3)
+    goal = tuple(int(v) for v in np.argwhere(free)[100])
+    phi = solved_on(free, goal).point.phi
+    f = DescentField(phi, [goal])
+    rng = np.random.default_rng(0)
+    for r, c in np.argwhere(free)[rng.choice(free.sum(), 40, replace=False)]:
+        cells, ok = walk(f, (r, c))
+        assert ok
+        vals = [phi[rr, cc] for rr, cc in cells]
+        assert all(a > b for a, b in zip(vals, vals[1:], strict=False))     # Eq. (16)
+        assert cells[-1] == goal
+
+
+def test_escape_from_a_flat_plateau():
+    phi = np.full((7, 7), 50.0)              # a plateau with no descent at all
+    phi[6, :] = np.linspace(40.0, 0.0, 7)    # and a falling row at the bottom
+    f = DescentField(phi, [(6, 6)])
+    cells, ok = walk(f, (1, 1))
+    assert ok and cells[-1] == (6, 6)
+    route = f.escape_route(1 * 7 + 1)
+    # the nearest lower cells, ring by ring in octile distance: (6, 1) is 5 steps down
+    assert [divmod(v, 7) for v in route] == [(2, 1), (3, 1), (4, 1), (5, 1), (6, 1)]
+
+
+def test_interpolation_is_bilinear_on_solved_cells_only():
+    phi = np.array([[0.0, 1.0],
+                    [2.0, np.nan]])
+    f = DescentField(phi, [(0, 0)])
+    got = f.interpolate(phi, np.array([0.5, 0.0, 0.25]), np.array([0.0, 0.5, 0.25]))
+    # (0.5, 0): halfway between 0 and 1; (0, 0.5): halfway between 0 and 2; (0.25, 0.25):
+    # weights 9/16, 3/16, 3/16 on 0, 1, 2 (the NaN corner gets none), renormalised by 15/16
+    np.testing.assert_allclose(got, [0.5, 1.0, (3 / 16 + 6 / 16) / (15 / 16)])

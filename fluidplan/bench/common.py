@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["PeakMemory", "measure", "run_process", "ProcessResult", "fluidplan_exe",
-           "centre_cell", "save_png", "growth_exponent", "Log", "workdir", "summary_stats"]
+           "centre_cell", "save_map_png", "growth_exponent", "Log", "workdir", "summary_stats"]
 
 
 # -- memory ---------------------------------------------------------------------------------------
@@ -218,7 +218,7 @@ def centre_cell(free: np.ndarray) -> tuple[int, int]:
     return int(rows[k]), int(cols[k])
 
 
-def save_png(path: Path, free: np.ndarray) -> None:
+def save_map_png(path: Path, free: np.ndarray) -> None:
     from PIL import Image
 
     Image.fromarray(np.where(free, 255, 0).astype(np.uint8), "L").save(path)

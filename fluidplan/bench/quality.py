@@ -33,6 +33,7 @@ import numpy as np
 
 from ..api import plan, solve
 from ..core.grid import Frame
+from ..core.path import turning_degrees
 from ..core.problem import Endpoint, PlannerOptions, Problem
 from ..errors import InputError
 from ..io.maps import load_map
@@ -174,18 +175,6 @@ def check_path(free: np.ndarray, x: np.ndarray, y: np.ndarray, start, goal) -> s
             if not free[r, c].all():
                 return "touches a blocked cell or cuts a corner"
     return None
-
-
-def turning_degrees(x: np.ndarray, y: np.ndarray) -> float:
-    if x.size < 3:
-        return 0.0
-    dx, dy = np.diff(x), np.diff(y)
-    keep = np.hypot(dx, dy) > 1e-12
-    ang = np.arctan2(dy[keep], dx[keep])
-    if ang.size < 2:
-        return 0.0
-    d = (np.diff(ang) + np.pi) % (2 * np.pi) - np.pi
-    return float(np.degrees(np.abs(d).sum()))
 
 
 def path_metrics(free, cmap, x, y, start, goal) -> dict:

@@ -32,7 +32,7 @@ from ..core.grid import Frame, OccupancyGrid
 from ..core.problem import Endpoint, PlannerOptions, Problem
 from ..gallery import FAMILIES, random_free_cells
 from . import peers
-from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_png, workdir
+from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_map_png, workdir
 from .report import Column, Section, Table, Target
 
 __all__ = ["run", "KS", "PROCESS_KS"]
@@ -147,7 +147,7 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
     prows = []
     with workdir() as tmp:
         png = tmp / "map.png"
-        save_png(png, free)
+        save_map_png(png, free)
         npz = tmp / "x.npz"
         sp = run_process(fluidplan_exe() + ["solve", str(png), "--goal",
                                             f"{goal[1]},{goal[0]}", "-o", str(npz), "-q"])

@@ -50,7 +50,7 @@ from .common import (
     growth_exponent,
     measure,
     run_process,
-    save_png,
+    save_map_png,
     workdir,
 )
 from .report import Column, Section, Table, Target
@@ -116,7 +116,7 @@ def _baseline_rss(tmp: Path) -> float:
     free = np.zeros((8, 8), bool)
     free[1:-1, 1:-1] = True
     png = tmp / "tiny.png"
-    save_png(png, free)
+    save_map_png(png, free)
     pr = run_process(fluidplan_exe() + ["solve", str(png), "--goal", "3,3", "-o",
                                         str(tmp / "tiny.npz"), "-q"])
     return pr.max_rss_mb or 0.0
@@ -191,7 +191,7 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
     goal = centre_cell(free)
     n = int(free.sum())
     png = tmp / f"{fam}_{size}.png"
-    save_png(png, free)
+    save_map_png(png, free)
     base = {"family": fam, "size": size, "free_cells": n}
     out = []
     # best of 3 up to 1024², where the tightest speed target is set, with fluidplan and

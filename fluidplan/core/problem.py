@@ -105,6 +105,8 @@ class SolverOptions:
         if self.stop not in ("residual", "update"):
             raise InputError("must be 'residual' or 'update'", key="solver.stop",
                              value=self.stop)
+        if self.mu is not None and not (math.isfinite(self.mu) and self.mu > 0):
+            raise InputError("must be a positive number", key="solver.mu", value=self.mu)
 
 
 @dataclass(frozen=True)

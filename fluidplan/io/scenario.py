@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -17,8 +17,6 @@ import numpy as np
 
 from ..core.grid import Frame, cell_of
 from ..core.problem import (
-    PLANNERS,
-    SOLVERS,
     SOURCE_MODELS,
     Endpoint,
     PlannerOptions,
@@ -60,7 +58,6 @@ class Scenario:
     map: LoadedMap
     starts: tuple[Robot, ...] = ()
     starts_path: Path | None = None
-    data: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def grid(self):
@@ -122,6 +119,11 @@ class _Reader:
         if value in (0, 1) and not isinstance(value, float):
             return bool(value)
         raise self.fail("must be true or false", key, value)
+
+    def string(self, value, key) -> str:
+        if not isinstance(value, str):
+            raise self.fail("must be a string", key, value)
+        return value
 
     def choice(self, value, key, choices) -> str:
         if not isinstance(value, str) or value not in choices:
@@ -291,46 +293,57 @@ def _load_map_for(rd: _Reader, data: dict, base: Path) -> tuple[LoadedMap, Frame
     return loaded, Frame.for_grid(loaded.grid, frame_kind)
 
 
+def _build(rd: _Reader, cls, section: str, kw: dict):
+    """``cls(**kw)``; a limit it refuses is reported at the key's line in the scenario."""
+    try:
+        return cls(**kw)
+    except InputError as exc:
+        key = tuple((exc.key or section).split("."))
+        raise rd.fail(exc.message, key, exc.value if exc.has_value else ...) from None
+
+
 def _options(rd: _Reader, data: dict):
-    solver = rd.mapping(data.get("solver", {}) or {}, ("solver",), SOLVER_KEYS)
+    """The ``solver:``, ``planner:`` and ``speed:`` sections.
+
+    The reader checks types (and that each section is a mapping); the limits of
+    every value belong to the option classes of :mod:`fluidplan.core.problem`.
+    """
+    solver = rd.mapping(_section(rd, data, "solver"), ("solver",), SOLVER_KEYS)
     kw: dict[str, Any] = {}
-    if "method" in solver:
-        kw["method"] = rd.choice(solver["method"], ("solver", "method"), SOLVERS)
-    if "tol" in solver:
-        kw["tol"] = rd.number(solver["tol"], ("solver", "tol"), positive=True, hi=0.5)
-    if "omega" in solver:
-        kw["omega"] = rd.number(solver["omega"], ("solver", "omega"), positive=True)
-        if not kw["omega"] < 2:
-            raise rd.fail("must lie strictly between 0 and 2", ("solver", "omega"),
-                          kw["omega"])
+    for k in ("method", "stop"):
+        if k in solver:
+            kw[k] = rd.string(solver[k], ("solver", k))
+    for k in ("tol", "omega", "mu"):
+        if k in solver:
+            kw[k] = rd.number(solver[k], ("solver", k))
     for k in ("max_iter", "levels"):
         if k in solver:
-            kw[k] = rd.number(solver[k], ("solver", k), integer=True, lo=1)
-    if "stop" in solver:
-        kw["stop"] = rd.choice(solver["stop"], ("solver", "stop"), ("residual", "update"))
-    if "mu" in solver:
-        kw["mu"] = rd.number(solver["mu"], ("solver", "mu"), positive=True)
-    solver_opts = SolverOptions(**kw)
+            kw[k] = rd.number(solver[k], ("solver", k), integer=True)
+    solver_opts = _build(rd, SolverOptions, "solver", kw)
 
-    planner = rd.mapping(data.get("planner", {}) or {}, ("planner",), PLANNER_KEYS)
+    planner = rd.mapping(_section(rd, data, "planner"), ("planner",), PLANNER_KEYS)
     kw = {}
     if "method" in planner:
-        kw["method"] = rd.choice(planner["method"], ("planner", "method"), PLANNERS)
+        kw["method"] = rd.string(planner["method"], ("planner", "method"))
     if "rho" in planner:
-        kw["rho"] = rd.number(planner["rho"], ("planner", "rho"), positive=True)
+        kw["rho"] = rd.number(planner["rho"], ("planner", "rho"))
     if "tighten" in planner:
         kw["tighten"] = rd.boolean(planner["tighten"], ("planner", "tighten"))
     if "max_steps" in planner:
         kw["max_steps"] = rd.number(planner["max_steps"], ("planner", "max_steps"),
-                                    integer=True, lo=1)
-    planner_opts = PlannerOptions(**kw)
+                                    integer=True)
+    planner_opts = _build(rd, PlannerOptions, "planner", kw)
 
-    speed = rd.mapping(data.get("speed", {}) or {}, ("speed",), SPEED_KEYS)
-    kw = {k: rd.number(speed[k], ("speed", k), positive=True) for k in SPEED_KEYS if k in speed}
-    if kw.get("min", 0.05) > kw.get("max", 1.0):
-        raise rd.fail("speed.min must not exceed speed.max", ("speed", "min"), kw.get("min"))
-    speed_opts = SpeedOptions(**kw)
+    speed = rd.mapping(_section(rd, data, "speed"), ("speed",), SPEED_KEYS)
+    kw = {k: rd.number(speed[k], ("speed", k)) for k in SPEED_KEYS if k in speed}
+    speed_opts = _build(rd, SpeedOptions, "speed", kw)
     return solver_opts, planner_opts, speed_opts
+
+
+def _section(rd: _Reader, data: dict, key: str) -> dict:
+    """A top-level options section: absent or empty is the defaults, a mapping otherwise."""
+    value = data.get(key)
+    return {} if value is None else value
 
 
 def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
@@ -430,5 +443,5 @@ def load_scenario(path: str | Path) -> Scenario:
         raise rd.fail(exc.message, tuple((exc.key or "").split(".")) if exc.key else ()) \
             from None
     return Scenario(path=path, problem=problem, map=loaded, starts=starts,
-                    starts_path=starts_path, data=data)
+                    starts_path=starts_path)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import textwrap
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 from PIL import Image
 
 import fluidplan
+from fluidplan.core.problem import PlannerOptions, SolverOptions, SpeedOptions
 from fluidplan.errors import InputError, MapError, ScenarioError, StartsError
 from fluidplan.io.scenario import load_scenario
 
@@ -101,7 +103,7 @@ def test_balanced_sources_load(room):
 @pytest.mark.parametrize("extra, key, line, match", [
     ("bogus: 1\n", "bogus", 4, "unknown key 'bogus'"),
     ("solver: {method: sor, speed: 3}\n", "solver.speed", 4, "unknown key"),
-    ("solver: {tol: -1}\n", "solver.tol", 4, "positive"),
+    ("solver: {tol: -1}\n", "solver.tol", 4, "between 0 and 1"),
     ("solver: {tol: .nan}\n", "solver.tol", 4, "finite"),
     ("solver: {method: magic}\n", "solver.method", 4, "must be one of"),
     ("planner: {rho: 0}\n", "planner.rho", 4, "positive"),
@@ -224,30 +226,42 @@ def test_starts_off_the_map_are_not_errors(room):
     assert len(s.starts) == 3
 
 
-def test_api_and_cli_load_the_same_objects(room, monkeypatch, capsys):
-    import fluidplan.cli.check as check
-
-    path = write(room, BASE + "robots: [{name: a, start: [2, 2]}]\n")
-    seen = []
-    real = check.load_scenario
-
-    def spy(p):
-        s = real(p)
-        seen.append(s)
-        return s
-
-    monkeypatch.setattr(check, "load_scenario", spy)
+def test_check_json_is_what_the_api_reads(room, capsys):
+    """``fluidplan check --json`` reports the scenario exactly as ``fluidplan.load_scenario``
+    reads it: the same goals, starts (in the frame) and map."""
     from fluidplan.cli.main import main
 
+    path = write(room, BASE + "robots: [{name: a, start: [2, 2]}, {name: b, start: [3.5, 1]}]\n")
     with pytest.raises(SystemExit) as e:
         main(["check", str(path), "--json"])
     assert e.value.code == 0
-    api = fluidplan.load_scenario(path)
-    (cli,) = seen
-    assert api.problem.sinks == cli.problem.sinks
-    assert api.problem.robots == cli.problem.robots
-    assert api.grid.sha256 == cli.grid.sha256
-    assert real is fluidplan.load_scenario
+    doc = json.loads(capsys.readouterr().out)
+    scen = fluidplan.load_scenario(path)
+    assert doc == fluidplan.check_scenario(scen)
+    assert [s["name"] for s in doc["starts"]] == ["a", "b"]
+    assert [s["at"] for s in doc["starts"]] == [[r.x, r.y] for r in scen.problem.robots]
+    assert [g["at"] for g in doc["goals"]] == [[s.x, s.y] for s in scen.problem.sinks]
+    assert doc["map"]["sha256"] == scen.grid.sha256
+
+
+@pytest.mark.parametrize("section,cls,key,value", [
+    ("solver", SolverOptions, "tol", 0), ("solver", SolverOptions, "tol", 1.5),
+    ("solver", SolverOptions, "omega", 2), ("solver", SolverOptions, "max_iter", 0),
+    ("solver", SolverOptions, "levels", -1), ("solver", SolverOptions, "mu", -1e-3),
+    ("solver", SolverOptions, "method", "magic"), ("solver", SolverOptions, "stop", "never"),
+    ("planner", PlannerOptions, "rho", 0), ("planner", PlannerOptions, "max_steps", 0),
+    ("planner", PlannerOptions, "method", "teleport"), ("speed", SpeedOptions, "alpha", -1),
+    ("speed", SpeedOptions, "max", 0),
+])
+def test_option_limits_have_one_owner(room, section, cls, key, value):
+    """The scenario refuses exactly what the option class refuses, with its message."""
+    with pytest.raises(InputError) as want:
+        cls(**{key: value})
+    path = write(room, BASE + f"{section}: {{{key}: {json.dumps(value)}}}\n")
+    with pytest.raises(ScenarioError) as got:
+        load_scenario(path)
+    assert got.value.message == want.value.message
+    assert got.value.key == f"{section}.{key}" and got.value.line == 4
 
 
 def test_errors_are_input_errors(room):

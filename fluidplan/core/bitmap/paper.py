@@ -1,58 +1,28 @@
-"""Bitmap collision detection for a rotating line robot (seed paper §7, Eq. 28-38).
+"""The seed paper's bitmap technique, literally (§7, Eq. 28-38, Table II).
 
 Li & Bui decide how far a rigid robot centred on a grid node may rotate by
 looking only at the small circular *bitmap* of nodes around its centre.  This
-module is that technique, as pure functions on numpy arrays, plus one
-practical entry point for the planner, :func:`rotation_bounds`.
+module is that technique as pure functions on numpy arrays, in the paper's
+order: the bitmap (§7.1, Eq. 28), quadrants and bit arrays (§7.2), the union
+of diagonal quadrants (§7.3, Eq. 29-31), the entry rotation by Table II and
+the tangent and cosine methods (§7.4, Eq. 32-36), and the critical points and
+angles inside a region (§7.5, Eq. 37-38).  It is the reproduction; the
+planner's entry point, built from these steps and measured on cells, is
+:func:`fluidplan.core.bitmap.rotation.rotation_bounds`.
 
-Conventions
------------
-Grid and angles
-    ``occupied`` is a bool ``H x W`` array indexed ``[row, col]``; True is an
-    obstacle.  Row 0 is the top of the screen, so the grid's y axis points
-    down, but angles are counter-clockwise *as seen on the screen* and in
-    degrees: ``theta = 0`` points toward +col, ``theta = 90`` toward row 0.
-    A centre is a node given as ``(row, col)``; h (the node spacing) is one
-    cell unless stated.  "Up" means toward smaller row.
-Quadrants
-    The usual mathematical ones as seen on the screen: QI right-up, QII
-    left-up, QIII left-down, QIV right-down.  Quadrants are *closed*: the
-    centre row belongs to both quadrants beside it (QI and QIV on the right,
-    QII and QIII on the left) and the centre column likewise.  The paper's own
-    numbers need this: in Fig. 12 one obstacle on the centre row shows in the
-    first row bit of both QI (``10000``) and QIV (``11000``), and the entry
-    rules of §7.4 only make sense if the first bit is the axis itself.
-Orientation of a quadrant
-    Every quadrant (and every unionised quadrant Q0) is returned as a square
-    bool array ``q[i, j]`` ordered from the centre outward: ``i`` is the
-    distance in rows from the centre *row* (the horizontal axis) and ``j`` the
-    distance in columns from the centre *column* (the vertical axis), so
-    ``q[0, 0]`` is the centre node.  In this form turning QIII by 180 degrees
-    onto QI (or QIV onto QII) is the identity, and the union of Eq. (30) is an
-    element-wise OR.  Q0 of R0 = QI u QIII is laid like QI, Q0 of R1 =
-    QII u QIV like QII.
-Bit arrays
-    A row bit array has one bit per row ``i`` (the OR of that row of the
-    quadrant), a column bit array one bit per column ``j``; bit 0 is the row
-    or column the centre is on ("the first bit shows the row or the column
-    where c is on", §7.2) and is the *entry bit* of §7.4.  They print most
-    significant (first) bit first: Fig. 12's QI row array ``10000`` has only
-    its centre row occupied.
-Indexing
-    All indices and ``length[]`` are 0-based and equal the distance from the
-    axis in nodes: ``length[k]`` is the number of nodes in row (or column)
-    ``k`` of a quadrant, the axis node included.  For r = 5 this gives
-    ``length = [5, 5, 5, 4, 3]``, which is the only reading under which the
-    paper's "length[4] = 3" (Fig. 17b), its 5-bit arrays for r = 5 (Fig. 12,
-    16, 17) and "the first bit is the row c is on" all hold (see below).
-Regions, directions
-    Region 0 is R0 = QI u QIII, region 1 is R1 = QII u QIV (Eq. 29-31).  A
-    line robot is symmetric under a half turn, so its heading is used modulo
-    180: R0 holds headings [0, 90], R1 headings [90, 180].  Directions are the
-    strings ``"clockwise"`` and ``"anticlockwise"`` as seen on the screen.
+The conventions are written out in ``docs/bitmap.md``.  In short:
+``occupied[row, col]`` is True on an obstacle and row 0 is the top of the
+screen; angles are degrees, counter-clockwise as seen on the screen
+(``theta = 90`` points toward row 0); quadrants are closed and every quadrant
+``q[i, j]`` is ordered from the centre outward (``q[0, 0]`` is the centre), so
+the half turn of Eq. (30) is the identity; bit 0 of a bit array is the row or
+column the centre is on (the entry bit of §7.4); ``length[k]`` is 0-based and
+counts the axis node; region 0 is R0 = QI u QIII, region 1 is R1 = QII u QIV.
 
 Reading of the paper, and where the text is ambiguous or wrong
 --------------------------------------------------------------
+The docstrings here and in :mod:`.rotation` cite these as "module note N".
+
 1. Eq. (28) is printed ``sqrt((x'-x)^2 + (y'-x)^2) <= r``; ``y' - x`` is a
    typo for ``y' - y``.  With ``<=`` a disc of r = 5 has 6 nodes on each
    half-axis, so the bit arrays would have 6 bits and ``length[4]`` would be
@@ -93,8 +63,8 @@ Reading of the paper, and where the text is ambiguous or wrong
    (:func:`use_cosine_method`), but it is not derived from the geometry:
    tangent and cosine are *both* lower bounds of the entry rotation and the
    larger is the better one.  In Fig. 17b the rule picks cosine
-   (beta = 23.6 deg) where tangent gives 26.6 deg.  :func:`rotation_bounds`
-   takes the larger of the two.
+   (beta = 23.6 deg) where tangent gives 26.6 deg.  The planner's
+   :func:`~.rotation.rotation_bounds` takes the larger of the two.
 8. §7.5 stores the end of a run of 1s "in row - 1 and column" for a scan by
    rows; that is the form for a scan by columns.  We store the run's last 1
    (same row, column before the 0).  The text also skips the end when the
@@ -103,23 +73,11 @@ Reading of the paper, and where the text is ambiguous or wrong
 9. Eq. (37) measures ang from Q0's horizontal axis.  For R0 (laid like QI)
    that angle grows anti-clockwise and Eq. (38) reads as printed (Fig. 18).
    For R1 (laid like QII) it grows clockwise on the screen, so there the
-   roles of ang[k] and ang[l] swap; :func:`rotation_bounds` works in screen
-   headings and needs no such swap.
+   roles of ang[k] and ang[l] swap; :func:`~.rotation.rotation_bounds`
+   works in screen headings and needs no such swap.
 10. Eq. (38) presumes theta is free; if theta is inside one obstacle's
-    angular span the bracket is meaningless.  :func:`rotation_bounds` checks.
-
-Nodes versus cells
-------------------
-The paper's bitmap is of *nodes*: a spine passing between two occupied nodes
-is not a collision there.  The planner's obstacles are *cells* (unit squares
-around the nodes), so :func:`rotation_bounds` keeps the paper's steps but
-measures them on the squares: its bitmap holds every cell whose square
-reaches into the disc of radius r (Eq. 28 would miss a cell whose centre is
-just outside r), its critical angles are taken at the squares' corners,
-pulled back to the circle where a corner is out of reach, and m1 and m2 are
-counted to the squares' near and far edges (m1 - 1/2, m2 - 1/2).  Tested
-against brute-force segment-square geometry, the result never allows a
-touching rotation; with ``entry="critical"`` it equals the true free arc.
+    angular span the bracket is meaningless.  :func:`~.rotation.rotation_bounds`
+    checks.
 """
 
 from __future__ import annotations
@@ -132,43 +90,15 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = [
-    "ANTICLOCKWISE",
-    "CLOCKWISE",
-    "QUADRANTS",
-    "REGION_QUADRANTS",
-    "TABLE_II",
-    "Bitmap",
-    "CriticalPoint",
-    "EntryAngle",
-    "RotationBounds",
-    "bit_arrays",
-    "bit_lengths",
-    "bracket_angle",
-    "can_enter",
-    "cosine_method",
-    "count_m1",
-    "count_m2",
-    "count_uv",
-    "critical_angles",
-    "critical_points",
-    "entry_angle",
-    "entry_bits",
-    "extract_bitmap",
-    "format_bits",
-    "is_free",
-    "parse_bits",
-    "quadrant",
-    "quadrant_bit_arrays",
-    "region_bit_arrays",
-    "region_quadrant",
-    "robot_radius",
-    "rotation_bounds",
-    "tangent_method",
-    "union_bit_arrays",
-    "union_quadrants",
+    "ANTICLOCKWISE", "CLOCKWISE", "QUADRANTS", "REGION_QUADRANTS", "TABLE_II", "bit_arrays",
+    "bit_lengths", "Bitmap", "bracket_angle", "can_enter", "cosine_method", "count_m1",
+    "count_m2", "count_uv", "critical_angles", "critical_points", "CriticalPoint",
+    "entry_angle", "entry_bits", "EntryAngle", "extract_bitmap", "format_bits", "is_free",
+    "m1_array", "parse_bits", "quadrant", "quadrant_bit_arrays", "region_bit_arrays",
+    "region_quadrant", "robot_radius", "tangent_method", "union_bit_arrays", "union_quadrants",
     "use_cosine_method",
 ]
 
@@ -193,11 +123,6 @@ TABLE_II: dict[tuple[int, str], tuple[tuple[str, str], tuple[str, str]]] = {
     (0, ANTICLOCKWISE): (("col", "m2"), ("row", "m1")),
     (1, ANTICLOCKWISE): (("row", "m2"), ("col", "m1")),
 }
-
-# Half the side of a cell, and the distance from a cell's centre to its corner:
-# a cell whose centre is farther than reach + _CELL_REACH cannot touch the spine.
-_CELL_HALF = 0.5
-_CELL_REACH = math.sqrt(0.5)
 
 
 # --------------------------------------------------------------------------
@@ -512,7 +437,7 @@ def entry_bits(row_bits, col_bits) -> tuple[bool, bool]:
     return bool(_as_bits(row_bits)[0]), bool(_as_bits(col_bits)[0])
 
 
-def _m1_array(region: int, direction: str) -> str:
+def m1_array(region: int, direction: str) -> str:
     """The array counted by m1 for this entry: the one across the entry axis."""
     (u_array, u_method), (v_array, _) = TABLE_II[(region, direction)]
     return u_array if u_method == "m1" else v_array
@@ -528,7 +453,7 @@ def can_enter(row_bits, col_bits, region: int, direction: str) -> bool:
     """
     region, direction = _as_region(region), _as_direction(direction)
     row_entry, col_entry = entry_bits(row_bits, col_bits)
-    blocking = row_entry if _m1_array(region, direction) == "row" else col_entry
+    blocking = row_entry if m1_array(region, direction) == "row" else col_entry
     return not blocking
 
 
@@ -795,193 +720,3 @@ def bracket_angle(angles, theta: float) -> tuple[float, float]:
     ang_k = float(below[-1]) if below.size else 0.0
     ang_l = float(above[0]) if above.size else 90.0
     return ang_k, ang_l
-
-
-# --------------------------------------------------------------------------
-# Practical entry point for the planner
-# --------------------------------------------------------------------------
-
-
-class RotationBounds(NamedTuple):
-    """Largest rotations from the current heading, in degrees (>= 0; inf = unbounded)."""
-
-    clockwise: float
-    anticlockwise: float
-
-
-@dataclass(frozen=True)
-class _Region:
-    """One region seen by the spine, in screen headings modulo 180."""
-
-    index: int          # 0 for R0, 1 for R1
-    low: float          # the region's clockwise boundary heading (0 for R0, 90 for R1)
-    row_bits: np.ndarray
-    col_bits: np.ndarray
-    lows: np.ndarray    # blocked heading intervals [lows[n], highs[n]]
-    highs: np.ndarray
-
-    @property
-    def free(self) -> bool:
-        return is_free(self.row_bits, self.col_bits)
-
-
-def _region(bitmap: Bitmap, region: int) -> _Region:
-    """Bit arrays and the cells' blocked heading intervals of one region."""
-    q0 = region_quadrant(bitmap, region)
-    row_bits, col_bits = bit_arrays(q0)
-    points = critical_points(q0)
-    # Each run of a row of Q0 is a rectangle of squares; the part of it within
-    # the spine's reach spans from its end's angle to its start's angle.
-    hi = critical_angles(points[0::2], cell_half=_CELL_HALF, reach=bitmap.radius, sort=False)
-    lo = critical_angles(points[1::2], cell_half=_CELL_HALF, reach=bitmap.radius, sort=False)
-    if region == 1:  # Q0 of R1 is laid like QII: Q0 angle psi is heading 180 - psi
-        lo, hi = 180.0 - hi, 180.0 - lo
-    return _Region(region, 90.0 * region, row_bits, col_bits, lo, hi)
-
-
-def _entry_rotation(target: _Region, direction: str, reach: float) -> float:
-    """§7.4 on cells: a lower bound of the rotation into a region from its boundary.
-
-    Table II tells which array to count with m1 (across the entry axis) and
-    which with m2 (along it).  Measured on squares the nearest obstacle is
-    m1 - 1/2 from the entry axis and the farthest m2 - 1/2 along it, which
-    makes the tangent method (Eq. 32) a true bound; the cosine method (Eq.
-    36) is one too for obstacles within the robot's reach, and the larger
-    bound is kept (module note 7).
-    """
-    region = target.index
-    if not can_enter(target.row_bits, target.col_bits, region, direction):
-        return 0.0
-    arrays = {"row": target.row_bits, "col": target.col_bits}
-    across_name = _m1_array(region, direction)
-    along_name = "col" if across_name == "row" else "row"
-    across = count_m1(arrays[across_name]) - _CELL_HALF
-    along = count_m2(arrays[along_name]) - _CELL_HALF
-    tangent = tangent_method(across, along)  # angle from the entry axis, Eq. (32)
-    cosine = 90.0 - cosine_method(across, reach)  # arcsin(c / d), Eq. (36)
-    return max(tangent, cosine)
-
-
-def _anticlockwise(phi: float, regions: tuple[_Region, _Region], reach: float,
-                   entry: str) -> float:
-    """Largest anti-clockwise rotation from heading phi in [0, 180)."""
-    here = regions[0] if phi < 90.0 else regions[1]
-    ahead = regions[1] if here is regions[0] else regions[0]
-    next_lows = here.lows[here.lows >= phi]
-    if next_lows.size:  # Eq. (38): ang[l] - theta inside the current region
-        return float(next_lows.min() - phi)
-    to_boundary = here.low + 90.0 - phi
-    if not ahead.free and entry == "critical":  # Eq. (37-38) on the next region
-        return float(to_boundary + ahead.lows.min() - ahead.low)
-    if not ahead.free:  # §7.4: rotation into the next region
-        return to_boundary + _entry_rotation(ahead, ANTICLOCKWISE, reach)
-    # Next region free: half a turn on, the spine is back in this region.
-    return float(here.lows.min() + 180.0 - phi)
-
-
-def _clockwise(phi: float, regions: tuple[_Region, _Region], reach: float,
-               entry: str) -> float:
-    """Largest clockwise rotation from heading phi in [0, 180)."""
-    if phi == 0.0:
-        phi = 180.0  # heading 0 seen from R1, whose closure holds 180
-    here = regions[0] if phi <= 90.0 else regions[1]
-    ahead = regions[1] if here is regions[0] else regions[0]
-    behind_highs = here.highs[here.highs <= phi]
-    if behind_highs.size:  # Eq. (38): theta - ang[k] inside the current region
-        return float(phi - behind_highs.max())
-    to_boundary = phi - here.low
-    if not ahead.free and entry == "critical":
-        return float(to_boundary + ahead.low + 90.0 - ahead.highs.max())
-    if not ahead.free:
-        return to_boundary + _entry_rotation(ahead, CLOCKWISE, reach)
-    return float(phi - here.highs.max() + 180.0)
-
-
-def _cell_bitmap(occupied, center, reach: float) -> Bitmap:
-    """The bitmap of the cells whose square reaches into the disc of radius ``reach``.
-
-    Eq. (28) on a disc grown by half a cell's diagonal holds every such cell;
-    the cells whose squares stay outside the disc are then dropped, as the
-    spine cannot touch them in any heading.
-    """
-    bitmap = extract_bitmap(occupied, center, reach + _CELL_REACH, inclusive=True)
-    k = bitmap.extent
-    gap = np.maximum(np.abs(np.arange(-k, k + 1)) - _CELL_HALF, 0.0)  # square to centre, per axis
-    reaches = gap[:, None] ** 2 + gap[None, :] ** 2 <= reach * reach
-    # radius is the spine's reach here, which the critical angles clip to.
-    return Bitmap(bits=bitmap.bits & reaches, inside=bitmap.inside & reaches,
-                  radius=reach, center=bitmap.center)
-
-
-def _blocked(phi: float, regions: tuple[_Region, _Region]) -> bool:
-    """Is the spine at heading phi inside some obstacle's angular span?"""
-    return any(bool(np.any((reg.lows < phi) & (phi < reg.highs))) for reg in regions)
-
-
-def rotation_bounds(occupied, center, theta_deg: float, half_length: float,
-                    half_width: float = 0.0, *, entry: str = "paper") -> RotationBounds:
-    """Largest clockwise and anti-clockwise rotation of a line robot about its centre.
-
-    Built from the paper's steps: extract the bitmap (Eq. 28), unionise the
-    diagonal quadrants into R0 and R1 (Eq. 29-31), bound the rotation inside
-    the robot's own region by the critical angles (Eq. 37-38), and into the
-    next region by the entry rules and the tangent / cosine methods (§7.4,
-    Table II).  Everything is measured on the cells' squares, not on node
-    points (see the module notes), so the result is conservative: turning by
-    any angle strictly inside the bounds the spine touches no occupied cell.
-
-    Parameters
-    ----------
-    occupied:
-        Bool ``H x W`` map, True = obstacle; cells off the map are obstacles.
-    center:
-        ``(row, col)`` of the robot's centre cell.
-    theta_deg:
-        Heading in degrees, counter-clockwise on the screen (90 = toward row 0).
-    half_length:
-        b, half the spine's length, in cells.
-    half_width:
-        a, half the robot's width.  As in §7.3 the robot is reduced to a line
-        (a = 0); a only lengthens the line to the bitmap radius
-        r = sqrt(a^2 + b^2), which is never less safe.  The width itself is
-        not modelled: grow the obstacles by a (the planner does) and verify
-        every rotation independently.
-    entry:
-        How the rotation into the other region is bounded.  ``"paper"``: by
-        the entry rules and the tangent / cosine methods on its bit arrays
-        (§7.4), as the paper does; a lower bound, looser when the region holds
-        several obstacles.  ``"critical"``: by that region's critical angles
-        (Eq. 37-38), which is exact for the spine up to the cells' squares.
-
-    Returns
-    -------
-    RotationBounds
-        ``(clockwise, anticlockwise)`` magnitudes in degrees.  ``(0, 0)`` if
-        the centre cell is occupied or the spine lies across an obstacle; 0
-        toward an obstacle the spine already touches at theta;
-        ``(inf, inf)`` if no occupied cell can touch the spine in any heading
-        (a line robot that can turn half a turn can turn for ever).
-    """
-    reach = robot_radius(half_width, half_length)
-    if entry not in ("paper", "critical"):
-        raise InputError("entry must be 'paper' or 'critical'", value=entry)
-    try:
-        theta = float(theta_deg)
-    except (TypeError, ValueError):
-        raise InputError("theta must be a number of degrees", value=theta_deg) from None
-    if not math.isfinite(theta):
-        raise InputError("theta must be finite", value=theta_deg)
-    bitmap = _cell_bitmap(occupied, center, reach)
-    k = bitmap.extent
-    if bitmap.bits[k, k]:
-        return RotationBounds(0.0, 0.0)
-    if not bitmap.bits.any():
-        return RotationBounds(math.inf, math.inf)
-    regions = (_region(bitmap, 0), _region(bitmap, 1))
-    phi = theta % 180.0  # the spine is symmetric under a half turn
-    if phi >= 180.0:  # float rounding of a tiny negative theta
-        phi = 0.0
-    if _blocked(phi, regions):
-        return RotationBounds(0.0, 0.0)
-    return RotationBounds(_clockwise(phi, regions, reach, entry),
-                          _anticlockwise(phi, regions, reach, entry))

@@ -18,7 +18,7 @@
 
 Everything goes through the public API (:func:`fluidplan.api.load_scenario`,
 :func:`fluidplan.api.solve`, :meth:`Potential.plan`,
-:func:`fluidplan.io.render.render_overlay`), so the figures follow the
+:func:`fluidplan.overlay.render_overlay`), so the figures follow the
 product: when shaped-robot planning (seed §7) lands in ``Potential.plan``,
 Figs. 19-20 show its poses without a change here.  The maps are generated
 (:mod:`fluidplan.gallery`) and bundled in ``maps/figures/``;
@@ -40,16 +40,12 @@ import numpy as np
 from . import gallery
 from .api import Potential, load_scenario, solve
 from .core.descent import REACHED
-from .io.render import (
-    HALO_RGB,
-    Trace,
-    add_caption,
-    color_scale,
-    colormap,
-    footprint,
-    render_overlay,
-    save_png,
-)
+from .io.images import save_png
+from .io.traces import Trace
+from .overlay import add_caption, render_overlay
+from .overlay.colour import HALO_RGB, color_scale, colormap
+from .overlay.layers import polygon_at
+from .overlay.legend import font
 
 __all__ = ["MAPS", "FIGURES", "build", "write_maps", "surface_image", "main"]
 
@@ -146,7 +142,7 @@ def _overlapping_footprints(grid, paths) -> list[str]:
         theta = np.asarray(p.theta, dtype=np.float64)
         for j in range(p.x.size):
             th = theta[j] if theta.size == p.x.size and np.isfinite(theta[j]) else 0.0
-            poly = footprint(outline, p.x[j], p.y[j], th)
+            poly = polygon_at(outline, p.x[j], p.y[j], th)
             cells = gallery.fill_polygon(grid.shape, poly)
             if (cells & ~grid.free).any():
                 bad.append(p.name)
@@ -330,9 +326,7 @@ def surface_image(pot, *, size: tuple[int, int] = (720, 560), azimuth: float = 3
         d.polygon(quad, fill=tuple(int(v) for v in np.rint(c)),
                   outline=tuple(int(v) for v in np.rint(c * 0.62)))
     # label the source and the sink
-    from .io.render import _font
-
-    font = _font(18)
+    face = font(18)
     for ends, label in ((pot.sources if pot.source_model == "point" else (), "S+"),
                         (pot.sinks, "S-")):
         for e in ends:
@@ -341,10 +335,10 @@ def surface_image(pot, *, size: tuple[int, int] = (720, 560), azimuth: float = 3
             x, y = float(px[i, j]), float(py[i, j])
             top = y - 60
             d.line([(x, y), (x, top)], fill=HALO_RGB, width=2)
-            box = d.textbbox((x + 5, top - 10), label, font=font)
+            box = d.textbbox((x + 5, top - 10), label, font=face)
             d.rectangle([box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2], fill=(255, 255, 255),
                         outline=HALO_RGB)
-            d.text((x + 5, top - 10), label, fill=HALO_RGB, font=font)
+            d.text((x + 5, top - 10), label, fill=HALO_RGB, font=face)
     # trim the empty margins, keep 16 pixels
     from PIL import ImageChops
 

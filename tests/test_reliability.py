@@ -883,7 +883,7 @@ def test_interrupt_while_writing_the_potential(cli, room, monkeypatch, exc, code
 def test_interrupt_while_drawing_leaves_every_output_as_it_was(cli, room, monkeypatch, exc,
                                                              code):
     """paths.csv and summary.csv are written before the overlay; none is renamed into place."""
-    import fluidplan.io.render as render
+    import fluidplan.overlay as overlay
     from fluidplan.cli.main import Terminated
 
     exc = Terminated if exc == "terminated" else exc
@@ -895,14 +895,14 @@ def test_interrupt_while_drawing_leaves_every_output_as_it_was(cli, room, monkey
     def interrupted(*a, **k):
         raise exc()
 
-    monkeypatch.setattr(render, "render_overlay", interrupted)
+    monkeypatch.setattr(overlay, "render_overlay", interrupted)
     r = cli("run", scen, "-o", out)
     one_line_error(r, code, "no partial output")
     assert_untouched(out, old)
 
 
 def test_internal_error_is_exit_1_with_a_hint(cli, room, monkeypatch):
-    import fluidplan.io.render as render
+    import fluidplan.overlay as overlay
 
     folder, _, _ = room
     scen = scenario(folder, "goal: [35, 20]\nrobots: [{name: a, start: [3, 3]}]\n")
@@ -910,7 +910,7 @@ def test_internal_error_is_exit_1_with_a_hint(cli, room, monkeypatch):
     def bug(*a, **k):
         raise ZeroDivisionError("a bug")
 
-    monkeypatch.setattr(render, "render_overlay", bug)
+    monkeypatch.setattr(overlay, "render_overlay", bug)
     out = folder / "out"
     old = seed_outputs(out)
     r = cli("run", scen, "-o", out)

@@ -38,7 +38,8 @@ def write_plan_outputs(pot, starts, frame, outdir: Path, *, method=None, planner
     outputs = dict(extra_outputs or {})
     outputs.update({"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")})
     if overlay is not None:
-        from ..io.render import render_overlay, save_png
+        from ..io.images import save_png
+        from ..overlay import render_overlay
 
         save_png(render_overlay(pot, paths), overlay)
         outputs["overlay"] = str(overlay)

@@ -5,7 +5,9 @@ from __future__ import annotations
 import click
 
 from ..errors import InputError
-from ..io.render import DEFAULT_LAYERS, SCALES, load_traces, parse_layers, render_overlay, save_png
+from ..io.images import save_png
+from ..io.traces import load_traces
+from ..overlay import DEFAULT_LAYERS, SCALES, parse_layers, render_overlay
 from .inputs import potential_and_scenario, refuse_overwrite_inputs
 from .options import common, json_option, quiet_option, scenario_option
 from .report import emit_json

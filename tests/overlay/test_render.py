@@ -1,0 +1,107 @@
+"""render_overlay as a whole: sizes and scales, the layer list, counts, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fluidplan.core.problem import Shape
+from fluidplan.errors import InputError
+from fluidplan.io.traces import Trace
+from fluidplan.overlay import (
+    DEFAULT_LAYERS,
+    LAYERS,
+    auto_scale,
+    parse_layers,
+    render_overlay,
+)
+from tests.overlay.helpers import draw, px, ramp
+
+# -- size and scale ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("legend", ["auto", "inside", "none"])
+def test_scale_3_gives_exactly_3w_by_3h(room, room_paths, legend):
+    img = draw(room, room_paths, scale=3, legend=legend)
+    assert img.size == (3 * 40, 3 * 30)
+    assert img.mode == "RGB"
+
+
+@pytest.mark.parametrize("k", [1, 2, 5])
+def test_every_layer_alone_keeps_the_size(room, room_paths, k):
+    for layer in LAYERS:
+        assert draw(room, room_paths, scale=k, layers=[layer]).size == (40 * k, 30 * k)
+
+
+def test_auto_scale_aims_at_about_1000_pixels():
+    assert auto_scale((30, 40)) == 8
+    assert auto_scale((200, 100)) == 5
+    assert auto_scale((2048, 2048)) == 1
+    assert auto_scale((1, 1)) == 8
+
+
+def test_default_render_uses_auto_scale(room):
+    assert draw(room).size == (40 * 8, 30 * 8)
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "3"])
+def test_bad_scale_is_an_input_error(room, bad):
+    with pytest.raises(InputError, match="--scale"):
+        draw(room, scale=bad)
+
+
+def test_an_absurd_image_is_refused_before_allocating(room):
+    with pytest.raises(InputError, match="smaller --scale"):
+        draw(room, scale=100_000)
+
+
+# -- layers -----------------------------------------------------------------------------
+
+def test_parse_layers_orders_and_validates():
+    assert parse_layers("paths, map") == ("map", "paths")
+    assert parse_layers(["robots", "MAP"]) == ("map", "robots")
+    assert parse_layers("all") == LAYERS
+    assert parse_layers(None) == DEFAULT_LAYERS
+    with pytest.raises(InputError, match="unknown layer 'flows'"):
+        parse_layers("map,flows")
+    with pytest.raises(InputError, match="--layers"):
+        parse_layers(" , ")
+
+
+def test_layers_are_drawn_in_their_order_whatever_the_order_asked(room, room_paths):
+    a = draw(room, room_paths, scale=2, layers="paths,contours,map")
+    b = draw(room, room_paths, scale=2, layers=["map", "contours", "paths"])
+    assert np.array_equal(px(a), px(b))
+
+
+# -- what was drawn ---------------------------------------------------------------------
+
+def test_info_says_what_was_drawn(room, room_paths):
+    info: dict = {}
+    render_overlay(room, room_paths, scale=2, layers="paths,map,flow", info=info)
+    assert info["scale"] == 2 and info["layers"] == ["map", "flow", "paths"]
+    assert info["color_scale"] is None and info["arrows"] > 0 and info["footprints"] == 0
+    render_overlay(room, room_paths, layers="potential", color_scale="rank", info=info)
+    assert info["scale"] == 8 and info["color_scale"] == "rank" and info["arrows"] == 0
+
+
+def test_arrow_and_footprint_counts_are_bounded_on_large_maps():
+    pot = ramp(600, 600, wall=False)
+    info: dict = {}
+    x = np.linspace(5, 590, 400)
+    traces = [Trace(f"t{i}", x, np.full_like(x, 5.0 + i), shape=Shape("rectangle", 3, 2))
+              for i in range(300)]
+    img = render_overlay(pot, traces, scale=1, info=info)
+    assert img.size == (600, 600)
+    assert 0 < info["arrows"] <= 6000
+    assert 0 < info["footprints"] <= 4000 + 2 * len(traces)
+
+
+# -- determinism ------------------------------------------------------------------------
+
+def test_two_identical_calls_give_identical_pixels(room, room_paths):
+    shaped = [Trace(p.name, p.x, p.y, theta=p.theta, shape=Shape("rectangle", 4, 2))
+              for p in room_paths]
+    a, b = (draw(room, shaped, scale=3) for _ in range(2))
+    assert a.size == (120, 90)
+    assert a.tobytes() == b.tobytes()

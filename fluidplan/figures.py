@@ -155,7 +155,7 @@ def _overlapping_footprints(grid, paths) -> list[str]:
 def fig01_flow(config_dir: Path):
     scen, pot = _scenario("fig01_flow.yaml", config_dir)
     img = render_overlay(pot, [], scale=10, layers="map,flow,paths", arrow_spacing=20,
-                         legend="none")
+                         legend="none").image
     text = ("Fig. 1 - the flow map: arrows show the direction and relative speed of the "
             "fluid velocity -grad(phi) (Eq. 12) from the source S+ (plus) to the sink S- "
             "(ring), around three polygonal obstacles; no fluid crosses a wall (Eq. 8).")
@@ -169,7 +169,8 @@ def fig02_contours(config_dir: Path):
             f"from {lo:.3g} at the sink S- (ring, darkest) to {hi:.3g} at the source S+ "
             f"(plus, brightest).  The lines meet every wall at right angles (Eq. 8).")
     img = render_overlay(pot, [], scale=10, layers="map,potential,contours,paths",
-                         color_scale="linear", contour_levels=30, legend="below", caption=text)
+                         color_scale="linear", contour_levels=30, legend="below",
+                         caption=text).image
     return img, text
 
 
@@ -199,7 +200,7 @@ def fig07_sfm(config_dir: Path):
                f"the wall: the flow there is not radial, so the path first runs "
                f"perpendicular to the wall ({sfm.length():.1f} cells).")
     img = render_overlay(pot, [tr], scale=10, layers="map,potential,contours,paths",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -211,7 +212,7 @@ def fig08_sfm_fdc(config_dir: Path):
                f"Correction (Eq. 22-24, rho = 3; {fdc.length():.1f} cells) from the same "
                f"start beside the wall: FDC takes the shorter way.")
     img = render_overlay(pot, traces, scale=10, layers="map,potential,contours,paths",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -223,7 +224,7 @@ def fig10_reuse(config_dir: Path):
                f"colour covers the same area): {_describe_paths(paths)}.")
     img = render_overlay(pot, paths, scale=8, layers="map,potential,contours,flow,paths",
                          color_scale="rank", contour_levels=20, arrow_spacing=32,
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -236,7 +237,7 @@ def _shaped(config_dir: Path, config: str, label: str):
         caption += (f"  Some footprints of {', '.join(bad)} overlap obstacles: the poses come "
                     "from point planning until shaped-robot planning (seed section 7) lands.")
     img = render_overlay(pot, paths, scale=8, layers="map,contours,paths,robots",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 

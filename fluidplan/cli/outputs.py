@@ -41,7 +41,7 @@ def write_plan_outputs(pot, starts, frame, outdir: Path, *, method=None, planner
         from ..io.images import save_png
         from ..overlay import render_overlay
 
-        save_png(render_overlay(pot, paths), overlay)
+        save_png(render_overlay(pot, paths).image, overlay)
         outputs["overlay"] = str(overlay)
     reached = sum(1 for p in paths if p.status == REACHED)
     code = ExitCode.OK if reached == len(paths) else ExitCode.NOT_REACHED

@@ -7,12 +7,10 @@ import click
 from ..errors import InputError
 from ..io.images import save_png
 from ..io.traces import load_traces
-from ..overlay import DEFAULT_LAYERS, SCALES, parse_layers, render_overlay
+from ..overlay import DEFAULT_LAYERS, LEGENDS, SCALES, parse_layers, render_overlay
 from .inputs import potential_and_scenario, refuse_overwrite_inputs
 from .options import common, json_option, quiet_option, scenario_option
 from .report import emit_json
-
-LEGENDS = ("auto", "inside", "below", "none")
 
 EPILOG = """\b
 Examples:
@@ -22,26 +20,30 @@ Examples:
       --layers map,paths,robots -o robots.png
 """
 
+#: The option of each parameter of render_overlay that the command passes on.
+FLAGS = {"scale": "--scale", "layers": "--layers", "color_scale": "--color-scale",
+         "legend": "--legend"}
 
-def _parse_scale(text: str) -> int | None:
-    t = text.strip().lower()
-    if t == "auto":
+
+def _layers(ctx, param, value) -> tuple[str, ...]:
+    try:
+        return parse_layers(value)
+    except InputError as exc:
+        raise click.BadParameter(exc.message) from None
+
+
+def _scale(ctx, param, value) -> int | None:
+    text = value.strip().lower()
+    if text == "auto":
         return None
     try:
-        k = int(t)
+        k = int(text)
     except ValueError:
-        raise InputError("must be a whole number of pixels per cell (at least 1) or auto",
-                         key="--scale", value=text) from None
+        raise click.BadParameter(f"{value!r} is not a whole number of pixels per cell "
+                                 "(at least 1) or auto") from None
     if k < 1:
-        raise InputError("must be at least 1 pixel per cell", key="--scale", value=text)
+        raise click.BadParameter(f"{value!r} is less than 1 pixel per cell")
     return k
-
-
-def _choice(text: str, choices, option: str) -> str:
-    t = text.strip().lower()
-    if t not in choices:
-        raise InputError(f"must be one of {', '.join(choices)}", key=option, value=text)
-    return t
 
 
 @click.command("render", epilog=EPILOG)
@@ -53,26 +55,26 @@ def _choice(text: str, choices, option: str) -> str:
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
               default="overlay.png", show_default=True, help="The PNG to write.")
 @click.option("--layers", default=",".join(DEFAULT_LAYERS), show_default=True,
-              metavar="LIST",
+              metavar="LIST", callback=_layers,
               help="Comma list of map, potential, contours, flow, paths, robots (or all); "
                    "drawn in that order.")
-@click.option("--scale", "scale_text", default="auto", show_default=True, metavar="K",
+@click.option("--scale", default="auto", show_default=True, metavar="K", callback=_scale,
               help="Pixels per cell (a W x H map makes a KW x KH image), or auto (about "
                    "1000 pixels across, 1 to 8 per cell).")
-@click.option("--color-scale", "color_scale_text", default="auto", show_default=True,
-              metavar="|".join(SCALES),
+@click.option("--color-scale", type=click.Choice(SCALES, case_sensitive=False),
+              default="auto", show_default=True,
               help="How phi maps to colours; auto picks linear, log or rank from phi's "
                    "spread.")
-@click.option("--legend", "legend_text", default="auto", show_default=True,
-              metavar="|".join(LEGENDS),
+@click.option("--legend", type=click.Choice(LEGENDS, case_sensitive=False),
+              default="auto", show_default=True,
               help="Colour bar and path key: inside the map (auto: only where it fits), "
                    "below it (makes the image taller), or none.")
 @scenario_option
 @json_option
 @quiet_option
 @common
-def command(potential_path, paths_file, output, layers, scale_text, color_scale_text,
-            legend_text, scenario, as_json, quiet):
+def command(potential_path, paths_file, output, layers, scale, color_scale, legend, scenario,
+            as_json, quiet):
     """Draw a saved potential, and optionally its paths, into a PNG.
 
     Layers: the map (free, occupied, unknown), the potential phi in a colour
@@ -82,10 +84,6 @@ def command(potential_path, paths_file, output, layers, scale_text, color_scale_
     shapes: give the scenario (-s) so the robots layer knows them.  The same
     inputs always give the same PNG bytes.
     """
-    names = parse_layers(layers)
-    scale = _parse_scale(scale_text)
-    color_scale = _choice(color_scale_text, SCALES, "--color-scale")
-    legend = _choice(legend_text, LEGENDS, "--legend")
     pot, scen, frame = potential_and_scenario(potential_path, scenario)
     refuse_overwrite_inputs([output], [potential_path, paths_file, scenario])
     traces, warnings = [], []
@@ -94,27 +92,32 @@ def command(potential_path, paths_file, output, layers, scale_text, color_scale_
         if scen is not None:
             shapes = {r.name: r.shape for r in scen.problem.robots if r.shape is not None}
         traces, warnings = load_traces(paths_file, pot, frame, shapes)
-        if shapes and "robots" in names and not any(t.shape is not None for t in traces):
+        if shapes and "robots" in layers and not any(t.shape is not None for t in traces):
             warnings.append(f"{paths_file}: no path is named after a shaped robot of "
                             f"{scenario}; no footprint drawn")
-    info: dict = {}
-    image = render_overlay(pot, traces, scale=scale, layers=names, color_scale=color_scale,
-                           legend=legend, info=info)
+    try:
+        drawn = render_overlay(pot, traces, scale=scale, layers=layers,
+                               color_scale=color_scale, legend=legend)
+    except InputError as exc:
+        if exc.key not in FLAGS:
+            raise
+        raise click.BadParameter(exc.message, param_hint=f"'{FLAGS[exc.key]}'") from None
+    image = drawn.image
     save_png(image, output)
     if not quiet:
         for w in warnings:
             click.echo(f"fluidplan: warning: {w}", err=True)
     if as_json:
         emit_json({"output": str(output), "width": image.width, "height": image.height,
-                   "scale": info["scale"], "layers": list(names),
-                   "color_scale": info.get("color_scale"), "paths": len(traces),
-                   "footprints": info.get("footprints", 0), "arrows": info.get("arrows", 0),
+                   "scale": drawn.scale, "layers": list(drawn.layers),
+                   "color_scale": drawn.color_scale, "paths": len(traces),
+                   "footprints": drawn.footprints, "arrows": drawn.arrows,
                    "warnings": warnings})
     elif not quiet:
-        detail = [f"{image.width} x {image.height} px", f"{info['scale']} px per cell",
-                  "layers " + ",".join(names)]
-        if info.get("color_scale"):
-            detail.append(f"phi on a {info['color_scale']} scale")
+        detail = [f"{image.width} x {image.height} px", f"{drawn.scale} px per cell",
+                  "layers " + ",".join(drawn.layers)]
+        if drawn.color_scale:
+            detail.append(f"phi on a {drawn.color_scale} scale")
         if paths_file is not None:
             detail.append(f"{len(traces)} path{'s' if len(traces) != 1 else ''}")
         click.echo(f"wrote {output}: " + ", ".join(detail))

@@ -83,7 +83,7 @@ MAX_PIXELS = 1 << 28
 def parse_layers(layers) -> tuple[str, ...]:
     """Layer names from ``"map,paths"``, a sequence of names, ``"all"`` or ``None``.
 
-    Returns them in drawing order; raises :class:`InputError` (key ``--layers``)
+    Returns them in drawing order; raises :class:`InputError` (key ``layers``)
     naming an unknown layer.
     """
     if layers is None:
@@ -98,11 +98,11 @@ def parse_layers(layers) -> tuple[str, ...]:
             names.extend(LAYERS)
         elif name not in LAYERS:
             raise InputError(f"unknown layer {name!r}; choose from {', '.join(LAYERS)} "
-                             "(comma-separated) or all", key="--layers", value=str(item))
+                             "(comma-separated) or all", key="layers", value=str(item))
         else:
             names.append(name)
     if not names:
-        raise InputError(f"no layer given; choose from {', '.join(LAYERS)}", key="--layers",
+        raise InputError(f"no layer given; choose from {', '.join(LAYERS)}", key="layers",
                          value=layers if isinstance(layers, str) else list(items))
     return tuple(n for n in LAYERS if n in names)
 
@@ -123,14 +123,14 @@ def check_scale(scale, shape) -> int:
         return auto_scale(shape)
     if isinstance(scale, bool) or not isinstance(scale, (int, np.integer)) or scale < 1:
         raise InputError("must be a whole number of pixels per cell, at least 1",
-                         key="--scale", value=scale)
+                         key="scale", value=scale)
     scale = int(scale)
     pixels = shape[0] * shape[1] * scale * scale
     if pixels > MAX_PIXELS:
         raise InputError(f"a {shape[1]} x {shape[0]} map at {scale} pixels per cell makes a "
                          f"{shape[1] * scale} x {shape[0] * scale} image, more than "
-                         f"{MAX_PIXELS:,} pixels; use a smaller --scale",
-                         key="--scale", value=scale)
+                         f"{MAX_PIXELS:,} pixels; use a smaller scale",
+                         key="scale", value=scale)
     return scale
 
 
@@ -196,8 +196,8 @@ def render_overlay(potential, paths: Iterable = (), *, scale: int | None = None,
                    layers=None, color_scale: str = "auto", legend: str = "auto",
                    caption: str | None = None, contour_levels: int = 15,
                    arrow_spacing: float | None = None,
-                   footprint_spacing: float | None = None, info: dict | None = None):
-    """Draw a potential and its paths; returns an RGB :class:`PIL.Image.Image`.
+                   footprint_spacing: float | None = None) -> Overlay:
+    """Draw a potential and its paths into an RGB image.
 
     Parameters
     ----------
@@ -231,9 +231,19 @@ def render_overlay(potential, paths: Iterable = (), *, scale: int | None = None,
     footprint_spacing:
         Cells of arc length between drawn footprints (default: 1.2 x the
         footprint's circumradius; at most 60 per path, 4000 in all).
-    info:
-        If a dict, filled with what was drawn: ``scale``, ``layers``,
-        ``color_scale`` (the kind used, or ``None``), ``arrows``, ``footprints``.
+
+    Returns
+    -------
+    Overlay
+        The image (``.image``, a :class:`PIL.Image.Image`) and what was drawn:
+        the scale, the layers, the kind of colour scale, the numbers of arrows
+        and footprints.
+
+    Raises
+    ------
+    InputError
+        Keyed by the parameter at fault (``scale``, ``layers``, ``legend``,
+        ``color_scale``).
     """
     from PIL import Image, ImageDraw
 
@@ -258,11 +268,7 @@ def render_overlay(potential, paths: Iterable = (), *, scale: int | None = None,
     if scene.shows("paths"):
         draw_paths(ImageDraw.Draw(img), potential, scene.traces, k)
     img = _add_legend(img, scene, cs, legend, caption)
-    if info is not None:
-        info.update({"scale": k, "layers": list(scene.layers),
-                     "color_scale": None if cs is None else cs.kind, "arrows": arrows,
-                     "footprints": footprints})
-    return img
+    return Overlay(img, k, scene.layers, None if cs is None else cs.kind, arrows, footprints)
 
 
 def _add_legend(img, scene: _Scene, cs, legend: str, caption):

@@ -153,6 +153,10 @@ def test_plan_overlay_and_run_overlay_use_the_renderer(work):
 
 # -- bad input --------------------------------------------------------------------------
 
+INPUT = "fluidplan: error: "            # a bad file: the one error boundary of cli/main.py
+USAGE = "fluidplan render: error: "     # a bad option value: click's usage error, one line
+
+
 def _bad_cases(work, tmp):
     skew = tmp / "skew.csv"
     lines = (work / "plan/paths.csv").read_text().splitlines()
@@ -162,42 +166,64 @@ def _bad_cases(work, tmp):
     skew.write_text("\n".join([head, ",".join(cells), *rest]) + "\n")
     pot = work / "pot.npz"
     return {
-        "missing potential": (["render", tmp / "nope.npz"], "nope.npz"),
-        "missing paths": (["render", pot, "--paths", tmp / "none.csv"], "none.csv"),
+        "missing potential": (["render", tmp / "nope.npz"], "nope.npz", INPUT),
+        "missing paths": (["render", pot, "--paths", tmp / "none.csv"], "none.csv", INPUT),
         "paths of a bigger map": (["render", pot, "--paths", work / "bigplan/paths.csv"],
-                                  "off the potential's 48 x 36 map"),
-        "col,row inconsistent": (["render", pot, "--paths", skew], "does not match col,row"),
-        "not a paths file": (["render", pot, "--paths", work / "scen.yaml"], "not a paths.csv"),
-        "unknown layer": (["render", pot, "--layers", "map,heat"], "--layers"),
-        "no layer": (["render", pot, "--layers", ","], "--layers"),
-        "scale 0": (["render", pot, "--scale", "0"], "--scale"),
-        "scale text": (["render", pot, "--scale", "big"], "--scale"),
-        "colour scale": (["render", pot, "--color-scale", "cubic"], "--color-scale"),
-        "legend": (["render", pot, "--legend", "left"], "--legend"),
-        "scenario of another map": (["render", pot, "-s", work / "other.yaml"], "another map"),
-        "a potential that is not one": (["render", work / "map.png"], "map.png"),
+                                  "off the potential's 48 x 36 map", INPUT),
+        "col,row inconsistent": (["render", pot, "--paths", skew], "does not match col,row",
+                                 INPUT),
+        "not a paths file": (["render", pot, "--paths", work / "scen.yaml"], "not a paths.csv",
+                             INPUT),
+        "unknown layer": (["render", pot, "--layers", "map,heat"],
+                          "'--layers': unknown layer 'heat'", USAGE),
+        "no layer": (["render", pot, "--layers", ","], "'--layers': no layer given", USAGE),
+        "scale 0": (["render", pot, "--scale", "0"], "'--scale': '0' is less than 1", USAGE),
+        "scale text": (["render", pot, "--scale", "big"], "'--scale': 'big' is not a whole",
+                       USAGE),
+        "scale too large": (["render", pot, "--scale", "100000"],
+                            "'--scale': a 48 x 36 map at 100000 pixels per cell", USAGE),
+        "colour scale": (["render", pot, "--color-scale", "cubic"],
+                         "'--color-scale': 'cubic' is not one of", USAGE),
+        "legend": (["render", pot, "--legend", "left"], "'--legend': 'left' is not one of",
+                   USAGE),
+        "scenario of another map": (["render", pot, "-s", work / "other.yaml"], "another map",
+                                    INPUT),
+        "a potential that is not one": (["render", work / "map.png"], "map.png", INPUT),
     }
 
 
 CASES = ["missing potential", "missing paths", "paths of a bigger map", "col,row inconsistent",
          "not a paths file", "unknown layer", "no layer", "scale 0", "scale text",
-         "colour scale", "legend", "scenario of another map", "a potential that is not one"]
+         "scale too large", "colour scale", "legend", "scenario of another map",
+         "a potential that is not one"]
 
 
 @pytest.mark.parametrize("case", CASES)
 def test_bad_input_exits_2_with_one_clear_line_and_no_image(work, tmp_path, capsys, case):
-    argv, needle = _bad_cases(work, tmp_path)[case]
+    argv, needle, prefix = _bad_cases(work, tmp_path)[case]
     target = tmp_path / "out" / "overlay.png"
     code, out, err = run_cli(argv + ["-o", target], capsys)
     assert code == 2
     assert out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
-    assert lines[0].startswith("fluidplan: error: ")
+    assert lines[0].startswith(prefix)
     assert needle in lines[0]
+    if prefix == USAGE:
+        assert lines[0].endswith("(see 'fluidplan render --help')")
     assert "Traceback" not in err
     assert not target.exists()
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+
+
+def test_option_values_are_read_case_blind(work, tmp_path, capsys):
+    code, out, err = run_cli(["render", work / "pot.npz", "--color-scale", "LOG", "--legend",
+                              "Below", "--scale", " AUTO ", "--layers", "Map, Potential",
+                              "-o", tmp_path / "c.png", "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["color_scale"] == "log" and doc["layers"] == ["map", "potential"]
+    assert doc["scale"] == 8 and doc["height"] > 36 * 8  # the legend strip below
 
 
 def test_output_never_overwrites_an_input(work, tmp_path, capsys):

@@ -41,7 +41,7 @@ def ramp(h=12, w=40, *, wall=True) -> CorePotential:
 
 def draw(potential, paths=(), **kw):
     """The image of :func:`render_overlay`."""
-    return render_overlay(potential, paths, **kw)
+    return render_overlay(potential, paths, **kw).image
 
 
 def px(image) -> np.ndarray:

@@ -100,10 +100,9 @@ def test_contours_over_the_potential_stay_visible(room):
 def test_flow_arrows_point_downhill():
     pot = ramp(12, 40)
     k = 8
-    info: dict = {}
-    img = px(render_overlay(pot, scale=k, layers="flow", legend="none", arrow_spacing=32,
-                            info=info))
-    assert info["arrows"] > 10
+    drawn = render_overlay(pot, scale=k, layers="flow", legend="none", arrow_spacing=32)
+    assert drawn.arrows > 10
+    img = px(drawn.image)
     ink = np.any(img != FREE_RGB, axis=2)
     ink[:, :k] = ink[:, -k:] = False  # the walls are not ink here (no map layer), but be safe
     ys, xs = np.nonzero(ink)
@@ -209,10 +208,9 @@ def test_robots_layer_draws_footprints_where_the_robot_is(room):
     tr = Trace("box", x, y, theta=np.array([0.0, 0.0, -90.0]), shape=shape)
     k = 6
     base = draw(room, [tr], scale=k, layers="map", legend="none")
-    info: dict = {}
-    img = render_overlay(room, [tr], scale=k, layers="map,robots", legend="none", info=info)
-    changed = changed_cells(base, img, k)
-    assert info["footprints"] >= 3
+    drawn = render_overlay(room, [tr], scale=k, layers="map,robots", legend="none")
+    changed = changed_cells(base, drawn.image, k)
+    assert drawn.footprints >= 3
     cover = np.zeros(room.grid.shape, dtype=bool)
     for px_, py_, th in footprint_poses(x, y, tr.theta, 1.2 * shape.circumradius):
         cover |= gallery.fill_polygon(room.grid.shape, polygon_at(shape.outline(), px_, py_,

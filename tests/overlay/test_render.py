@@ -46,12 +46,13 @@ def test_default_render_uses_auto_scale(room):
 
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "3"])
 def test_bad_scale_is_an_input_error(room, bad):
-    with pytest.raises(InputError, match="--scale"):
+    with pytest.raises(InputError, match="^scale: must be a whole number") as err:
         draw(room, scale=bad)
+    assert err.value.key == "scale"
 
 
 def test_an_absurd_image_is_refused_before_allocating(room):
-    with pytest.raises(InputError, match="smaller --scale"):
+    with pytest.raises(InputError, match="more than 268,435,456 pixels; use a smaller scale"):
         draw(room, scale=100_000)
 
 
@@ -64,7 +65,7 @@ def test_parse_layers_orders_and_validates():
     assert parse_layers(None) == DEFAULT_LAYERS
     with pytest.raises(InputError, match="unknown layer 'flows'"):
         parse_layers("map,flows")
-    with pytest.raises(InputError, match="--layers"):
+    with pytest.raises(InputError, match="^layers: no layer given"):
         parse_layers(" , ")
 
 
@@ -76,25 +77,32 @@ def test_layers_are_drawn_in_their_order_whatever_the_order_asked(room, room_pat
 
 # -- what was drawn ---------------------------------------------------------------------
 
-def test_info_says_what_was_drawn(room, room_paths):
-    info: dict = {}
-    render_overlay(room, room_paths, scale=2, layers="paths,map,flow", info=info)
-    assert info["scale"] == 2 and info["layers"] == ["map", "flow", "paths"]
-    assert info["color_scale"] is None and info["arrows"] > 0 and info["footprints"] == 0
-    render_overlay(room, room_paths, layers="potential", color_scale="rank", info=info)
-    assert info["scale"] == 8 and info["color_scale"] == "rank" and info["arrows"] == 0
+def test_the_result_says_what_was_drawn(room, room_paths):
+    drawn = render_overlay(room, room_paths, scale=2, layers="paths,map,flow")
+    assert drawn.image.size == (80, 60)
+    assert drawn.scale == 2 and drawn.layers == ("map", "flow", "paths")
+    assert drawn.color_scale is None and drawn.arrows > 0 and drawn.footprints == 0
+    drawn = render_overlay(room, room_paths, layers="potential", color_scale="rank")
+    assert drawn.scale == 8 and drawn.color_scale == "rank" and drawn.arrows == 0
+
+
+def test_no_library_message_names_a_command_line_flag(room):
+    for kw in ({"scale": 0}, {"scale": 100_000}, {"layers": "heat"}, {"layers": ","},
+               {"legend": "left"}, {"color_scale": "cubic", "layers": "potential"}):
+        with pytest.raises(InputError) as err:
+            draw(room, **kw)
+        assert err.value.key == next(iter(kw)) and "--" not in str(err.value), kw
 
 
 def test_arrow_and_footprint_counts_are_bounded_on_large_maps():
     pot = ramp(600, 600, wall=False)
-    info: dict = {}
     x = np.linspace(5, 590, 400)
     traces = [Trace(f"t{i}", x, np.full_like(x, 5.0 + i), shape=Shape("rectangle", 3, 2))
               for i in range(300)]
-    img = render_overlay(pot, traces, scale=1, info=info)
-    assert img.size == (600, 600)
-    assert 0 < info["arrows"] <= 6000
-    assert 0 < info["footprints"] <= 4000 + 2 * len(traces)
+    drawn = render_overlay(pot, traces, scale=1)
+    assert drawn.image.size == (600, 600)
+    assert 0 < drawn.arrows <= 6000
+    assert 0 < drawn.footprints <= 4000 + 2 * len(traces)
 
 
 # -- determinism ------------------------------------------------------------------------

@@ -46,7 +46,7 @@ bench: $(VENV)/.installed-bench
 	$(BIN)/fluidplan bench all --markdown BENCHMARKS.md
 
 figures: $(VENV)/.installed
-	$(PY) -m fluidplan.figures docs/figures
+	$(PY) docs/figures/build.py docs/figures
 
 clean:
 	rm -rf out .pytest_cache

@@ -67,3 +67,42 @@ def test_the_core_never_opens_files():
         for node in ast.walk(tree):
             if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
                 assert node.func.id != "open", f"{path.relative_to(PKG)} calls open()"
+
+
+def _fluidplan_imports(path: Path) -> set[str]:
+    """Every fluidplan module ``path`` imports, at any level (function bodies included)."""
+    package = ".".join(path.relative_to(PKG.parent).parts[:-1])  # what "." means there
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")
+            base = base[:len(base) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            names.add(module)
+            names |= {f"{module}.{a.name}" for a in node.names}  # "from . import colour"
+    return {n for n in names if n == "fluidplan" or n.startswith("fluidplan.")}
+
+
+def _reaches(importer: str, forbidden: tuple[str, ...]) -> list[str]:
+    bad = []
+    for path in (PKG / importer).rglob("*.py"):
+        for name in sorted(_fluidplan_imports(path)):
+            if any(name == f or name.startswith(f + ".") for f in forbidden):
+                bad.append(f"{path.relative_to(PKG)} imports {name}")
+    return bad
+
+
+def test_io_never_imports_the_overlay_or_the_cli():
+    assert _reaches("io", ("fluidplan.overlay", "fluidplan.cli")) == []
+
+
+def test_the_overlay_never_imports_the_cli():
+    assert _reaches("overlay", ("fluidplan.cli",)) == []
+
+
+def test_the_import_resolver_sees_relative_and_function_level_imports():
+    assert "fluidplan.io.images" in _fluidplan_imports(PKG / "cli" / "outputs.py")  # in a def
+    assert "fluidplan.overlay.colour" in _fluidplan_imports(PKG / "overlay" / "__init__.py")
+    assert "fluidplan.core.flow" in _fluidplan_imports(PKG / "overlay" / "layers.py")

@@ -44,6 +44,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -62,6 +63,9 @@ from .layers import (
     map_canvas,
 )
 from .legend import add_below, add_caption, busy_cells, legend_blocks, place_inside
+
+if TYPE_CHECKING:  # Pillow is imported only when something is drawn
+    from PIL.Image import Image
 
 __all__ = [
     "LAYERS", "DEFAULT_LAYERS", "LEGENDS", "SCALES", "MAX_PIXELS", "LUT", "Overlay", "Trace",
@@ -153,7 +157,7 @@ class Overlay:
         How many flow arrows and robot footprints were drawn.
     """
 
-    image: object
+    image: Image
     scale: int
     layers: tuple[str, ...]
     color_scale: str | None
@@ -250,7 +254,7 @@ def render_overlay(potential, paths: Iterable = (), *, scale: int | None = None,
     scene = _scene(potential, paths, scale, layers, legend)
     k = scene.k
     canvas = map_canvas(np.asarray(potential.grid.state), k, show=scene.shows("map"))
-    cs = None
+    cs = field = None
     if scene.shows("potential", "contours"):
         cs = colour.color_scale(scene.phi[scene.solved], color_scale)
         field = colour_field(scene.phi, scene.solved, cs, k)

@@ -148,8 +148,10 @@ def test_the_cycle_finder_finds_a_cycle():
 
 
 def test_lower_layers_never_import_upper_ones():
-    """core < io < api < cli: the io edge never imports the API or the CLI."""
-    rank = {"fluidplan.core": 0, "fluidplan.io": 1, "fluidplan.api": 2, "fluidplan.cli": 3}
+    """core < io < overlay < api < cli: the io edge never imports the drawing, the API or
+    the CLI; the drawing never imports the API or the CLI."""
+    rank = {"fluidplan.core": 0, "fluidplan.io": 1, "fluidplan.overlay": 2, "fluidplan.api": 3,
+            "fluidplan.cli": 4}
 
     def layer(m):
         return next((v for k, v in rank.items() if m == k or m.startswith(k + ".")), None)
@@ -161,3 +163,9 @@ def test_lower_layers_never_import_upper_ones():
         for d in deps:
             ld = layer(d)
             assert ld is None or ld <= lm, f"{m} imports {d}"
+
+
+def test_the_import_resolver_sees_relative_and_function_level_imports():
+    assert "fluidplan.io.images" in _internal_imports(PKG / "cli" / "planning.py")  # in a def
+    assert "fluidplan.overlay.colour" in _internal_imports(PKG / "overlay" / "__init__.py")
+    assert "fluidplan.core.flow" in _internal_imports(PKG / "overlay" / "layers.py")

@@ -50,9 +50,10 @@ def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=Non
                              default_goal=(goal.x, goal.y))
     outputs = {"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")}
     if overlay is not None:
-        from ..io.render import render_overlay, save_png
+        from ..io.images import save_png
+        from ..overlay import render_overlay
 
-        save_png(render_overlay(solution.point, paths), overlay)
+        save_png(render_overlay(solution.point, paths).image, overlay)
         outputs["overlay"] = str(overlay)
     return rows, outputs
 

@@ -1,6 +1,6 @@
 """Figures after Li & Bui (1998), regenerated from bundled maps and scenarios.
 
-``python -m fluidplan.figures docs/figures`` (``make figures``) writes:
+``python docs/figures/build.py docs/figures`` (``make figures``) writes:
 
 =============================  ============================================================
 ``fig01_flow.png``             Fig. 1: the flow (arrows of ``-grad phi``) in a room with
@@ -18,11 +18,17 @@
 
 Everything goes through the public API (:func:`fluidplan.api.load_scenario`,
 :func:`fluidplan.api.solve`, :func:`fluidplan.api.plan`,
-:func:`fluidplan.io.render.render_overlay`), so the figures show what the
-product plans, shaped robots (seed §7) included.  The maps are generated
+:func:`fluidplan.overlay.render_overlay`), so the figures show what the
+product plans: Figs. 19-20 show the poses of shaped-robot planning (seed §7) as
+``fluidplan.plan`` returns them.  The maps are generated
 (:mod:`fluidplan.gallery`) and bundled in ``maps/figures/``;
 ``--write-maps`` regenerates them (and so does any run that finds one
 missing).  The output is deterministic: the same code gives the same bytes.
+
+A documentation program, not part of the library: it reads the maps and
+scenarios of this source checkout (``ROOT``), so it lives beside the figures
+it writes, and runs with the package installed (``make figures`` uses the
+project's virtual environment).
 """
 
 from __future__ import annotations
@@ -36,23 +42,21 @@ from pathlib import Path
 
 import numpy as np
 
-from . import gallery
-from .api import Solution, load_scenario, plan, solve
-from .core.path import Status
-from .io.render import (
-    HALO_RGB,
-    Trace,
-    add_caption,
-    color_scale,
-    colormap,
-    footprint,
-    render_overlay,
-    save_png,
-)
+from fluidplan import gallery
+from fluidplan.api import Solution, load_scenario, plan, solve
+from fluidplan.core.path import Status
+from fluidplan.io.atomic import atomic_write
+from fluidplan.io.images import save_png
+from fluidplan.io.traces import Trace
+from fluidplan.overlay import add_caption, render_overlay
+from fluidplan.overlay.colour import HALO_RGB, color_scale, colormap
+from fluidplan.overlay.layers import polygon_at
+from fluidplan.overlay.legend import font
 
 __all__ = ["MAPS", "FIGURES", "build", "write_maps", "surface_image", "main"]
 
-ROOT = Path(__file__).resolve().parent.parent
+#: The source checkout: this file is ROOT/docs/figures/build.py.
+ROOT = Path(__file__).resolve().parents[2]
 MAP_DIR = ROOT / "maps" / "figures"
 CONFIG_DIR = ROOT / "configs" / "figures"
 
@@ -112,7 +116,7 @@ class Figure:
 def _scenario(name: str, config_dir: Path):
     path = Path(config_dir) / name
     if not path.exists():
-        raise SystemExit(f"fluidplan.figures: bundled scenario missing: {path}")
+        raise SystemExit(f"docs/figures/build.py: bundled scenario missing: {path}")
     scen = load_scenario(path)
     return scen, solve(scen.problem)
 
@@ -142,7 +146,7 @@ def _overlapping_footprints(grid, paths) -> list[str]:
         theta = np.asarray(p.theta, dtype=np.float64)
         for j in range(p.x.size):
             th = theta[j] if theta.size == p.x.size and np.isfinite(theta[j]) else 0.0
-            poly = footprint(outline, p.x[j], p.y[j], th)
+            poly = polygon_at(outline, p.x[j], p.y[j], th)
             cells = gallery.fill_polygon(grid.shape, poly)
             if (cells & ~grid.free).any():
                 bad.append(p.name)
@@ -156,7 +160,7 @@ def fig01_flow(config_dir: Path):
     scen, sol = _scenario("fig01_flow.yaml", config_dir)
     pot = sol.point
     img = render_overlay(pot, [], scale=10, layers="map,flow,paths", arrow_spacing=20,
-                         legend="none")
+                         legend="none").image
     text = ("Fig. 1 - the flow map: arrows show the direction and relative speed of the "
             "fluid velocity -grad(phi) (Eq. 12) from the source S+ (plus) to the sink S- "
             "(ring), around three polygonal obstacles; no fluid crosses a wall (Eq. 8).")
@@ -171,7 +175,8 @@ def fig02_contours(config_dir: Path):
             f"from {lo:.3g} at the sink S- (ring, darkest) to {hi:.3g} at the source S+ "
             f"(plus, brightest).  The lines meet every wall at right angles (Eq. 8).")
     img = render_overlay(pot, [], scale=10, layers="map,potential,contours,paths",
-                         color_scale="linear", contour_levels=30, legend="below", caption=text)
+                         color_scale="linear", contour_levels=30, legend="below",
+                         caption=text).image
     return img, text
 
 
@@ -203,7 +208,7 @@ def fig07_sfm(config_dir: Path):
                f"the wall: the flow there is not radial, so the path first runs "
                f"perpendicular to the wall ({sfm.length():.1f} cells).")
     img = render_overlay(pot, [tr], scale=10, layers="map,potential,contours,paths",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -215,7 +220,7 @@ def fig08_sfm_fdc(config_dir: Path):
                f"Correction (Eq. 22-24, rho = 3; {fdc.length():.1f} cells) from the same "
                f"start beside the wall: FDC takes the shorter way.")
     img = render_overlay(pot, traces, scale=10, layers="map,potential,contours,paths",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -228,7 +233,7 @@ def fig10_reuse(config_dir: Path):
                f"colour covers the same area): {_describe_paths(paths)}.")
     img = render_overlay(pot, paths, scale=8, layers="map,potential,contours,flow,paths",
                          color_scale="rank", contour_levels=20, arrow_spacing=32,
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -239,10 +244,9 @@ def _shaped(config_dir: Path, config: str, label: str):
     caption = f"{label}: {_describe_paths(paths)}."
     bad = _overlapping_footprints(pot.grid, paths)
     if bad:
-        caption += (f"  Some footprints of {', '.join(bad)} overlap obstacles: the poses come "
-                    "from point planning until shaped-robot planning (seed section 7) lands.")
+        caption += f"  Some footprints of {', '.join(bad)} overlap obstacles."
     img = render_overlay(pot, paths, scale=8, layers="map,contours,paths,robots",
-                         legend="below", caption=caption)
+                         legend="below", caption=caption).image
     return img, caption
 
 
@@ -332,9 +336,7 @@ def surface_image(pot, *, size: tuple[int, int] = (720, 560), azimuth: float = 3
         d.polygon(quad, fill=tuple(int(v) for v in np.rint(c)),
                   outline=tuple(int(v) for v in np.rint(c * 0.62)))
     # label the source and the sink
-    from .io.render import _font
-
-    font = _font(18)
+    face = font(18)
     for ends, label in ((pot.sources if pot.source_model == "point" else (), "S+"),
                         (pot.sinks, "S-")):
         for e in ends:
@@ -343,10 +345,10 @@ def surface_image(pot, *, size: tuple[int, int] = (720, 560), azimuth: float = 3
             x, y = float(px[i, j]), float(py[i, j])
             top = y - 60
             d.line([(x, y), (x, top)], fill=HALO_RGB, width=2)
-            box = d.textbbox((x + 5, top - 10), label, font=font)
+            box = d.textbbox((x + 5, top - 10), label, font=face)
             d.rectangle([box[0] - 3, box[1] - 2, box[2] + 3, box[3] + 2], fill=(255, 255, 255),
                         outline=HALO_RGB)
-            d.text((x + 5, top - 10), label, fill=HALO_RGB, font=font)
+            d.text((x + 5, top - 10), label, fill=HALO_RGB, font=face)
     # trim the empty margins, keep 16 pixels
     from PIL import ImageChops
 
@@ -373,14 +375,12 @@ def build(outdir: Path, *, config_dir: Path = CONFIG_DIR, only=None, echo=print)
         echo(f"wrote {outdir / fig.name} ({img.size[0]} x {img.size[1]})")
     if not only:
         lines = ["# Figures after Li & Bui (1998)", "",
-                 "Regenerated by `make figures` (`python -m fluidplan.figures docs/figures`) "
+                 "Regenerated by `make figures` (`python docs/figures/build.py docs/figures`) "
                  "from the maps in `maps/figures/` and the scenarios in `configs/figures/`.",
                  ""]
         for item in done:
             lines += [f"## {item['seed']}: `{item['file']}`", "",
                       f"![{item['seed']}]({item['file']})", "", item["text"], ""]
-        from .io.atomic import atomic_write
-
         with atomic_write(outdir / "index.md", "w") as fh:
             fh.write("\n".join(lines))
         echo(f"wrote {outdir / 'index.md'}")
@@ -388,7 +388,7 @@ def build(outdir: Path, *, config_dir: Path = CONFIG_DIR, only=None, echo=print)
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fluidplan.figures",
+    parser = argparse.ArgumentParser(prog="python docs/figures/build.py",
                                      description="Regenerate the seed-style figures.")
     parser.add_argument("outdir", nargs="?", default="docs/figures", type=Path)
     parser.add_argument("--only", nargs="*", default=None,
@@ -401,7 +401,7 @@ def main(argv=None) -> int:
     missing = [n for n in MAPS if not (MAP_DIR / n).exists()]
     if args.write_maps or missing:
         if missing and not args.write_maps:
-            print(f"fluidplan.figures: regenerating bundled maps missing in {MAP_DIR}: "
+            print(f"docs/figures/build.py: regenerating bundled maps missing in {MAP_DIR}: "
                   f"{', '.join(missing)}", file=sys.stderr)
         for p in write_maps():
             print(f"wrote {p}")

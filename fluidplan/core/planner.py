@@ -21,9 +21,10 @@ from .path import PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.cspace import ConfigurationSpace
-from .shapes.follow import PoseFollower
 from .shapes.footprint import footprint_clearance
-from .solution import ShapeSpace, Solution
+from .shapes.motion import ShapeMotionPlanner
+from .shapes.search import distance_to
+from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
@@ -62,7 +63,7 @@ class Planner:
         self.options = options or PlannerOptions()
         self.speed = speed or SpeedOptions()
         self._fields: dict[int, DescentField] = {}
-        self._shaped: dict[tuple, tuple[ShapeSpace, ConfigurationSpace, PoseFollower]] = {}
+        self._shaped: dict[tuple, tuple] = {}
 
     def field(self, potential: Potential) -> DescentField:
         """The tracing state of one of the solution's potentials."""
@@ -199,14 +200,18 @@ class Planner:
         got = self._shaped.get(key)
         if got is None:
             space = self.solution.space(robot.shape)
-            cs = ConfigurationSpace(self.solution.grid.free, robot.shape, cfree=space.cfree)
-            got = self._shaped[key] = (space, cs, PoseFollower(cs))
+            cs = ConfigurationSpace(self.solution.grid.free, robot.shape, tables=space.tables,
+                                    cfree=space.cfree)
+            distance = None
+            if space.potential is not None:
+                distance = distance_to(space.cfree, space.potential.sinks[0].cell)
+            got = self._shaped[key] = (space, cs, ShapeMotionPlanner(cs), distance)
         return got
 
     def _plan_shaped(self, robots: list[Robot]) -> list[PlannedPath]:
-        """Rigid robots of one shape: their potential's global path, then the 3-DOF follow."""
+        """Rigid robots of one shape: their potential's global path, then the 3-DOF motion."""
         t0 = time.perf_counter()
-        space, cs, follower = self._shaped_planner(robots[0])
+        space, cs, motions, distance = self._shaped_planner(robots[0])
         cpot = space.potential
         out = []
         for rb in robots:
@@ -214,7 +219,7 @@ class Planner:
             tr = time.perf_counter()
             if not space.cfree[r, c]:
                 p = failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped")
-                p.info["reason"] = "the robot fits in no heading at its start"
+                p.info["reason"] = "no collision-free heading at the start"
                 out.append(p)
                 continue
             if cpot is None or not np.isfinite(cpot.phi[r, c]):
@@ -229,12 +234,15 @@ class Planner:
                                       4 * int(field.solved.sum()) + 16)
             seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
             goal = seq[-1]
-            res = follower.follow((rb.x, rb.y, rb.theta), seq, goal)
+            sink = cpot.sinks[0]
+            res = motions.plan((rb.x, rb.y, rb.theta), seq, (sink.x, sink.y), distance)
+            info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
+                    "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
                 p = failed_path(rb, res.status, "shaped", res.x, res.y)
                 p.theta = res.theta
                 p.fallbacks = res.searches
-                p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited)
+                p.info.update(info, reason=res.reason)
                 out.append(p)
                 continue
             x, y, th = res.x, res.y, res.theta
@@ -253,8 +261,7 @@ class Planner:
                             goal=(float(goal[1]), float(goal[0])),
                             seconds=time.perf_counter() - tr, min_clearance=clear,
                             fallbacks=res.searches, method="shaped", shape=rb.shape)
-            p.info.update(searches=res.searches, bitmap_limited=res.bitmap_limited,
-                          expansions=res.expansions, headings=cs.fp.K)
+            p.info.update(info)
             out.append(p)
         for p in out:
             p.info.setdefault("shape_seconds", time.perf_counter() - t0)

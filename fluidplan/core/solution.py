@@ -16,7 +16,7 @@ import numpy as np
 from .grid import Frame, OccupancyGrid
 from .potential import Potential, solve_potential
 from .problem import Problem, SolverOptions
-from .shapes.cspace import ConfigurationSpace
+from .shapes.cspace import ConfigurationSpace, CspaceTables
 from .shapes.shape import Shape
 
 __all__ = ["ShapeSpace", "Solution", "solve", "solve_shape"]
@@ -27,14 +27,16 @@ class ShapeSpace:
     """A robot shape's configuration space on the map, and the potential solved on it.
 
     ``cfree`` holds the cells where the robot fits in some heading and sub-cell
-    offset.  ``potential`` is ``None`` when no goal cell lies in ``cfree``;
-    ``reason`` then says so.
+    offset, ``tables`` which lattice poses are free (``None`` for a shape wider
+    than the map).  ``potential`` is ``None`` when no goal cell lies in
+    ``cfree``; ``reason`` then says so.
     """
 
     shape: Shape
     cfree: np.ndarray
     potential: Potential | None
     reason: str = ""
+    tables: CspaceTables | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,13 +62,16 @@ class Solution:
 def solve_shape(point: Potential, shape: Shape, *, solver: SolverOptions | None = None,
                 callback=None) -> ShapeSpace:
     """The configuration space of ``shape`` on ``point``'s map, and its potential."""
-    cfree = ConfigurationSpace(point.grid.free, shape).cfree
+    cs = ConfigurationSpace(point.grid.free, shape)
+    cfree = cs.cfree
+    tables = None if cs.too_big else cs.tables
     sinks = tuple(s for s in point.sinks if cfree[s.cell])
     if not sinks:
-        return ShapeSpace(shape, cfree, None, "the robot fits nowhere on the goal cell")
+        return ShapeSpace(shape, cfree, None, "the robot fits in no heading at the goal", tables)
     problem = Problem(grid=point.grid.with_free(cfree), frame=point.frame, sinks=sinks,
                       source_model="distributed")
-    return ShapeSpace(shape, cfree, solve_potential(problem, solver=solver, callback=callback))
+    return ShapeSpace(shape, cfree, solve_potential(problem, solver=solver, callback=callback),
+                      tables=tables)
 
 
 def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None,

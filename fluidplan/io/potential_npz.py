@@ -35,6 +35,8 @@ from .. import __version__
 from ..core.grid import Frame, OccupancyGrid, is_union_of_regions
 from ..core.potential import Potential
 from ..core.problem import SOURCE_MODELS, Endpoint
+from ..core.shapes.cspace import CspaceTables
+from ..core.shapes.footprint import Lattice
 from ..core.shapes.shape import Shape
 from ..core.solution import ShapeSpace, Solution
 from ..errors import InputError, PotentialFileError
@@ -53,7 +55,9 @@ MAX_META_BYTES = 64 * 2**20
 #: The solve facts kept from meta in a loaded potential's ``info``.
 INFO_KEYS = ("solver", "requested", "iterations", "residual", "tol", "stop", "seconds",
              "constant", "regions")
-_SHAPE_MEMBER = re.compile(r"shape(\d+)_(cfree|phi)")
+_SHAPE_MEMBER = re.compile(r"shape(\d+)_(cfree|phi|open|band|bits)")
+#: The members of a shape that are map-sized (the others are sized by meta).
+_MAP_SIZED = ("cfree", "phi")
 
 
 def _endpoint_json(e: Endpoint, frame: Frame) -> dict:
@@ -105,6 +109,11 @@ def _shape_meta(index: int, space: ShapeSpace, frame: Frame) -> dict:
         "cfree_sha256": mask_digest(space.cfree),
         "cfree_cells": int(np.count_nonzero(space.cfree)),
     }
+    if space.tables is not None:
+        t = space.tables
+        entry["lattice"] = {"sub": t.sub, "headings": t.headings, "margin": t.margin,
+                            "band_positions": int(t.band.size),
+                            "tables_sha256": _tables_digest(t.open, t.band, t.bits)}
     if space.potential is not None:
         pot = space.potential
         entry.update(sinks=[_endpoint_json(s, frame) for s in pot.sinks],
@@ -131,6 +140,10 @@ def save_solution(path, solution: Solution, *, map_path=None, extra: dict | None
               "state": np.ascontiguousarray(grid.state, dtype=np.uint8)}
     for i, space in enumerate(solution.shapes.values()):
         arrays[f"shape{i}_cfree"] = np.ascontiguousarray(space.cfree, dtype=bool)
+        if space.tables is not None:
+            arrays[f"shape{i}_open"] = np.ascontiguousarray(space.tables.open, dtype=bool)
+            arrays[f"shape{i}_band"] = np.ascontiguousarray(space.tables.band, dtype=np.int64)
+            arrays[f"shape{i}_bits"] = np.ascontiguousarray(space.tables.bits, dtype=np.uint8)
         if space.potential is not None:
             arrays[f"shape{i}_phi"] = np.ascontiguousarray(space.potential.phi,
                                                            dtype=np.float64)
@@ -155,6 +168,13 @@ def phi_digest(phi: np.ndarray) -> str:
     return hashlib.sha256(np.ascontiguousarray(phi, dtype="<f8").tobytes()).hexdigest()
 
 
+def _tables_digest(open_: np.ndarray, band: np.ndarray, bits: np.ndarray) -> str:
+    h = hashlib.sha256(mask_digest(open_.reshape(-1, open_.shape[-1])).encode())
+    h.update(np.ascontiguousarray(band, dtype="<i8").tobytes())
+    h.update(np.ascontiguousarray(bits, dtype=np.uint8).tobytes())
+    return h.hexdigest()
+
+
 def mask_digest(mask: np.ndarray) -> str:
     """SHA-256 of a boolean mask's shape and bits."""
     mask = np.asarray(mask, dtype=bool)
@@ -172,7 +192,9 @@ def _fail(path, message):
 #: The arrays a potential file may hold besides the shape members, and the dtype of each.
 _ARRAYS = {"phi": np.dtype(np.float64), "free": np.dtype(np.bool_),
            "state": np.dtype(np.uint8), "meta": None}
-_SHAPE_DTYPES = {"cfree": np.dtype(np.bool_), "phi": np.dtype(np.float64)}
+_SHAPE_DTYPES = {"cfree": np.dtype(np.bool_), "phi": np.dtype(np.float64),
+                 "open": np.dtype(np.bool_), "band": np.dtype(np.int64),
+                 "bits": np.dtype(np.uint8)}
 
 
 class _Member:
@@ -427,8 +449,57 @@ def _shape_spaces(path: Path, members: dict[str, _Member], meta: dict, point: Po
                                   info={k: entry[k] for k in INFO_KEYS if k in entry})
         if shape.key in spaces:
             raise _fail(path, f"{where} repeats the shape of an earlier entry")
-        spaces[shape.key] = ShapeSpace(shape, cfree, potential, entry["reason"])
+        tables = _tables(path, members, i, entry, where, grid, cfree, shape)
+        spaces[shape.key] = ShapeSpace(shape, cfree, potential, entry["reason"], tables)
     return spaces
+
+
+def _tables(path: Path, members: dict[str, _Member], i: int, entry: dict, where: str,
+            grid: OccupancyGrid, cfree: np.ndarray, shape: Shape) -> CspaceTables | None:
+    """A shape's lattice tables, each member's declared shape checked against its entry
+    before it is read, then the values against their hash and the configuration space."""
+    lat = entry.get("lattice")
+    keys = [f"shape{i}_{k}" for k in ("open", "band", "bits")]
+    if lat is None:
+        if any(k in members for k in keys):
+            raise _fail(path, f"{where} has lattice tables but no 'lattice' entry")
+        return None
+    if not isinstance(lat, dict):
+        raise _fail(path, f"{where}.lattice must be an object")
+    for k in ("sub", "headings", "band_positions"):
+        v = lat.get(k)
+        if isinstance(v, bool) or not isinstance(v, int) or v < (0 if k == "band_positions"
+                                                               else 1):
+            raise _fail(path, f"{where}.lattice.{k} must be a positive integer (got {v!r:.40})")
+    _meta_number(path, lat, "margin", minimum=0, where=f"{where}.lattice")
+    if not isinstance(lat.get("tables_sha256"), str):
+        raise _fail(path, f"{where}.lattice.tables_sha256 must be a string")
+    sub, kk, n = lat["sub"], lat["headings"], lat["band_positions"]
+    mine = Lattice.for_radius(shape.circumradius)
+    if (sub, kk) != (mine.sub, mine.headings) or abs(lat["margin"] - mine.margin) > 1e-12:
+        raise _fail(path, f"{where} was solved on another pose lattice ({sub} positions per "
+                          f"cell, {kk} headings) than this fluidplan uses ({mine.sub}, "
+                          f"{mine.headings}); solve it again")
+    h, w = grid.shape
+    want = {keys[0]: (sub * sub, h, w), keys[1]: (n,), keys[2]: (n, (kk + 7) // 8)}
+    for key, shape in want.items():
+        if key not in members:
+            raise _fail(path, f"{where} has no array {key!r}")
+        if members[key].shape != shape:
+            raise _fail(path, f"{key!r} must have shape {shape}, found {members[key].shape}")
+    open_, band, bits = (members[k].read() for k in keys)
+    if _tables_digest(open_, band, bits) != lat["tables_sha256"]:
+        raise _fail(path, f"{where}'s lattice tables do not match their tables_sha256 (the "
+                          "file was altered or damaged)")
+    if band.size and (band[0] < 0 or band[-1] >= sub * sub * h * w
+                      or np.any(np.diff(band) <= 0)):
+        raise _fail(path, f"{keys[1]!r} must list increasing positions on the lattice")
+    tables = CspaceTables(sub=sub, headings=kk, margin=float(lat["margin"]), open=open_,
+                          band=band, bits=bits)
+    if not np.array_equal(tables.cfree(), cfree):
+        raise _fail(path, f"{where}'s lattice tables do not give its configuration space "
+                          "(the file was altered)")
+    return tables
 
 
 def load_solution(path) -> tuple[Solution, dict]:
@@ -449,6 +520,9 @@ def load_solution(path) -> tuple[Solution, dict]:
         meta = _read_meta(path, members.pop("meta"))
         h, w = meta["shape"]
         for key, m in members.items():
+            kind = _SHAPE_MEMBER.fullmatch(key)
+            if kind is not None and kind.group(2) not in _MAP_SIZED:
+                continue                       # sized by its meta.shapes entry (checked there)
             if m.shape != (h, w):
                 if key == "phi" and len(m.shape) == 2:
                     raise _fail(path, f"'phi' is {m.shape[0]} x {m.shape[1]} but meta.shape "

@@ -147,3 +147,45 @@ def test_plan_refuses_another_maps_potential(cli, potential, tmp_path):
                     "robots: [{name: a, start: [3, 3]}]\n")
     r = cli("plan", "--reuse", pot, "-s", scen, "-o", tmp_path / "o")
     assert r.code == 2 and "another map" in r.err
+
+
+def _shapes_scenario(tmp_path, robots):
+    from tests.builders import three_rooms
+    from tests.conftest import save_map
+
+    save_map(tmp_path / "rooms.png", three_rooms())
+    scen = tmp_path / "s.yaml"
+    scen.write_text("version: 1\nmap: rooms.png\ngoal: [60, 60]\nrobots:\n" + robots)
+    return scen
+
+
+def test_plan_reuse_never_solves_nor_builds_a_configuration_space(cli, tmp_path, monkeypatch):
+    scen = _shapes_scenario(tmp_path, "  - {name: cart, start: [12, 20, 90], "
+                                      "shape: {type: rectangle, length: 10, width: 3}}\n")
+    assert cli("solve", "-s", scen, "-o", tmp_path / "p.npz", "-q").code == 0
+
+    def refuse(*a, **k):
+        raise AssertionError("plan --reuse solved something")
+
+    import fluidplan.core.potential as potential
+    import fluidplan.core.shapes.cspace as cspace
+    import fluidplan.core.solution as solution
+
+    monkeypatch.setattr(potential, "solve_potential", refuse)
+    monkeypatch.setattr(solution, "solve_potential", refuse)
+    monkeypatch.setattr(cspace, "_compute_tables", refuse)
+    r = cli("plan", "--reuse", tmp_path / "p.npz", "-s", scen, "-o", tmp_path / "o")
+    assert r.code == 0, r.err
+    assert "cart,reached" in (tmp_path / "o" / "summary.csv").read_text()
+
+
+def test_a_shape_the_potential_lacks_names_the_command_that_adds_it(cli, tmp_path):
+    scen = _shapes_scenario(tmp_path, "  - {name: cart, start: [12, 20, 90], "
+                                      "shape: {type: rectangle, length: 10, width: 3}}\n")
+    assert cli("solve", tmp_path / "rooms.png", "--goal", "60,60", "-o", tmp_path / "p.npz",
+               "-q").code == 0
+    r = cli("plan", "--reuse", tmp_path / "p.npz", "-s", scen, "-o", tmp_path / "o")
+    assert r.code == 2 and r.err.count("\n") == 1
+    assert "'cart'" in r.err and "rectangle" in r.err
+    assert f"fluidplan solve -s {scen} -o {tmp_path / 'p.npz'}" in r.err
+    assert not (tmp_path / "o").exists()

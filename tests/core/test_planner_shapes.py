@@ -15,7 +15,7 @@ from fluidplan.core.path import Status
 from fluidplan.core.planner import plan
 from fluidplan.core.problem import Robot
 from fluidplan.core.shapes import Shape
-from fluidplan.core.shapes.footprint import MARGIN
+from fluidplan.core.shapes.footprint import Lattice, footprint_clearance
 from tests.builders import solved_on, three_rooms
 from tests.shape_checker import check_motion
 
@@ -48,7 +48,11 @@ def test_shapes_pass_doors_by_turning(rooms_potential, name):
     assert_collision_free(free, p)
     turn = np.abs(wrap_degrees(np.diff(p.theta))).sum()
     assert turn >= 90.0                              # it had to turn to get through
-    assert p.min_clearance >= MARGIN - 1e-9
+    # every pose between the start and the goal is a lattice pose: it keeps the margin
+    margin = Lattice.for_radius(SHAPES[name].circumradius).margin
+    inner = footprint_clearance(free, SHAPES[name].outline(), p.x[1:-1], p.y[1:-1],
+                                p.theta[1:-1])
+    assert inner >= margin - 1e-9 and p.min_clearance > 0
     assert p.x.size == p.theta.size == p.speed.size == p.time.size
 
 
@@ -79,7 +83,8 @@ def test_start_pose_in_collision_is_no_feasible_pose(rooms_potential):
     assert p.status == Status.NO_FEASIBLE_POSE
     (q,) = plan(pot, [Robot("corner", 4.0, 4.0, None, RECT)])
     assert q.status == Status.NO_FEASIBLE_POSE
-    assert q.info["reason"] == "the robot fits in no heading at its start"
+    assert q.info["reason"] == "no collision-free heading at the start"
+    assert p.info["reason"] == "the footprint at the start pose overlaps an obstacle"
 
 
 def test_robots_of_different_shapes_share_one_potential(rooms_potential):

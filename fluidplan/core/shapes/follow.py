@@ -10,26 +10,23 @@ checks, then steps; where it cannot, a lattice search takes over
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-
-import numpy as np
+from dataclasses import dataclass, field
 
 from ..bitmap import rotation_bounds
 from ..grid import wrap_degrees
 from ..path import Status
-from .cspace import ConfigurationSpace
-from .footprint import SUB
+from .cspace import ConfigurationSpace, lattice_cell
 from .search import SearchWindow, lattice_search
 
-__all__ = ["FollowResult", "PoseFollower"]
+__all__ = ["FollowResult", "PoseFollower", "compress"]
 
 
 @dataclass
 class FollowResult:
+    """The lattice poses of a follow, how it ended, and what it took."""
+
     status: Status
-    x: np.ndarray
-    y: np.ndarray
-    theta: np.ndarray
+    poses: list[tuple[int, int, int]] = field(default_factory=list)
     searches: int = 0
     bitmap_limited: int = 0
     expansions: int = 0
@@ -48,107 +45,72 @@ class PoseFollower:
     def _bitmap_bounds(self, ix: int, iy: int, k: int) -> tuple[float, float]:
         """The seed's rotation bounds (degrees clockwise, anticlockwise) at this pose."""
         shape = self.fp.shape
+        sub = self.fp.sub
         if shape.kind == "rectangle":
             b, a = shape.length / 2.0, shape.width / 2.0
         else:
             b, a = self.fp.radius, 0.0
-        r = int(round(iy / SUB))
-        c = int(round(ix / SUB))
+        r, c = lattice_cell(ix, iy, sub)
         rb = rotation_bounds(~self.free, (r, c), self.fp.theta(k), b, a)
         return rb.clockwise, rb.anticlockwise
 
-    def follow(self, start: tuple[float, float, float | None], cells: list[tuple[int, int]],
-               goal: tuple[int, int], *, max_iter: int | None = None) -> FollowResult:
-        """Follow the global cell path ``cells`` from ``start`` to ``goal`` with 3-DOF poses."""
+    def follow(self, start: tuple[int, int, int], cells: list[tuple[int, int]],
+               *, max_iter: int | None = None) -> FollowResult:
+        """Follow the global cell path ``cells`` from the lattice pose ``start`` to its last cell.
+
+        ``poses`` are the lattice poses after ``start``; the status is
+        :attr:`Status.STUCK` when the follow and its local repairs give up.
+        """
         fp = self.fp
-        sx, sy, st = start
-        poses: list[tuple[float, float, float]] = []
-        if st is None:
-            first = cells[min(3, len(cells) - 1)]
-            st = math.degrees(math.atan2(-(first[0] - sy), first[1] - sx)) if len(cells) > 1 \
-                else 0.0
-            cand = [st + d for d in sorted(np.arange(0.0, 360.0, 360.0 / fp.K),
-                                           key=lambda a: min(a, 360 - a))]
-            ok = [t for t in cand if self.pose_free(sx, sy, t)]
-            if not ok:
-                return FollowResult(Status.NO_FEASIBLE_POSE, np.array([sx]), np.array([sy]),
-                                    np.array([st]))
-            st = ok[0]
-        elif not self.pose_free(sx, sy, st):
-            return FollowResult(Status.NO_FEASIBLE_POSE, np.array([sx]), np.array([sy]),
-                                np.array([st]))
-        poses.append((sx, sy, st))
-        # onto the lattice: the nearest lattice pose that is free (a motion of at most
-        # STEP/2 in position and half a heading step, covered by the margin)
-        ix, iy = int(round(sx * SUB)), int(round(sy * SUB))
-        k = fp.heading_index(st)
-        if not self.lattice_free(ix, iy, k):
-            fx, fy = int(math.floor(sx * SUB)), int(math.floor(sy * SUB))
-            near = ((fx + dx, fy + dy, k + dk) for dx in (0, 1, -1) for dy in (0, 1, -1)
-                    for dk in (0, 1, -1))
-            found = next((p for p in near
-                          if abs(p[0] / SUB - sx) <= 0.5 / SUB + 1e-9
-                          and abs(p[1] / SUB - sy) <= 0.5 / SUB + 1e-9
-                          and self.lattice_free(*p)), None)
-            if found is None:
-                return FollowResult(Status.NO_FEASIBLE_POSE, np.array([sx]), np.array([sy]),
-                                    np.array([st]))
-            ix, iy, k = found
-        k %= fp.K
-        lattice: list[tuple[int, int, int]] = [(ix, iy, k)]
-        res = FollowResult(Status.REACHED, np.zeros(0), np.zeros(0), np.zeros(0))
+        sub = fp.sub
+        ix, iy, k = start
+        goal = cells[-1]
+        lattice: list[tuple[int, int, int]] = []
+        res = FollowResult(Status.REACHED)
         path_idx = {c: i for i, c in enumerate(cells)}
         progress = 0
-        limit = max_iter or 40 * SUB * (len(cells) + 10)
+        limit = max_iter or 40 * sub * (len(cells) + 10)
         stall = 0
         best_progress = 0
         it = 0
-        while (int(round(iy / SUB)), int(round(ix / SUB))) != goal:
+        while lattice_cell(ix, iy, sub) != goal:
             it += 1
             if it > limit:
                 res.status = Status.STUCK
                 break
-            cell = (int(round(iy / SUB)), int(round(ix / SUB)))
+            cell = lattice_cell(ix, iy, sub)
             if cell in path_idx:
                 progress = max(progress, path_idx[cell])
             look = min(progress + 3, len(cells) - 1)
-            ty, tx = cells[look][0] * SUB, cells[look][1] * SUB
+            ty, tx = cells[look][0] * sub, cells[look][1] * sub
             if progress > best_progress:
                 best_progress = progress
                 stall = 0
             else:
                 stall += 1
             step = None
-            if stall < 6 * SUB:
+            if stall < 6 * sub:
                 step = self._greedy_step(ix, iy, k, tx, ty, res)
             if step is None:
-                # the seed's follow is stuck: search the (x, y, θ) lattice
+                # the seed's follow is stuck: search the (x, y, θ) lattice nearby
                 res.searches += 1
                 target_idx = min(progress + 12, len(cells) - 1)
                 seq, n = lattice_search(self.cs, (ix, iy, k), cells, target_idx,
                                         SearchWindow.local(fp.radius))
                 res.expansions += n
                 if seq is None:
-                    seq, n = lattice_search(self.cs, (ix, iy, k), cells, len(cells) - 1,
-                                            SearchWindow.wide(fp.radius))
-                    res.expansions += n
-                if seq is None:
                     res.status = Status.STUCK
                     break
                 lattice.extend(seq)
                 ix, iy, k = seq[-1]
                 stall = 0
-                cell = (int(round(iy / SUB)), int(round(ix / SUB)))
+                cell = lattice_cell(ix, iy, sub)
                 progress = max(progress, path_idx.get(cell, progress))
                 best_progress = progress
                 continue
             lattice.extend(step)
             ix, iy, k = step[-1]
-        out = poses + [(a / SUB, b / SUB, fp.theta(c)) for a, b, c in lattice]
-        out = _compress(out)
-        res.x = np.array([p[0] for p in out])
-        res.y = np.array([p[1] for p in out])
-        res.theta = np.array([p[2] for p in out])
+        res.poses = lattice
         return res
 
     def _greedy_step(self, ix, iy, k, tx, ty, res) -> list[tuple[int, int, int]] | None:
@@ -214,7 +176,7 @@ class PoseFollower:
         return None
 
 
-def _compress(poses: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+def compress(poses: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
     """Merge runs of equal translation steps at one heading, and runs of same-way turns."""
     if len(poses) < 3:
         return poses

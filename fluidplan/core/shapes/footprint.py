@@ -1,43 +1,76 @@
 """A rigid footprint placed at poses of the (x, y, θ) lattice, and its exact clearance.
 
-* **Poses live on a lattice**: positions every ``1/SUB`` cell, headings every
-  ``360/K`` degrees (``K`` grows with the robot, so that a rotation step moves
-  no point of it along an arc longer than ``STEP`` cells).
-* **Collision** is decided for the footprint grown by ``MARGIN`` cells (a
-  Minkowski sum with a square): a cell is hit when its closed square meets
-  the grown polygon.  In one lattice motion (a translation step of at most
-  ``√2/SUB`` or a rotation step of arc at most ``STEP``) every point of the
-  robot stays within ``max(√2/SUB, STEP) / 2 <= MARGIN`` of where it is at
-  one of the two end poses, so checking both end poses proves the whole
-  motion -- translation and rotation interpolated in between -- collision
-  free.  No motion is ever output that was not proved this way.
+* **Poses live on a lattice** (:class:`Lattice`): positions every ``1/sub``
+  cell, headings every ``360/K`` degrees.
+* **Collision** is decided for the footprint grown by ``margin`` cells (a
+  Minkowski sum with a square of half-size ``margin``): a cell is hit when its
+  closed square meets the grown polygon.  In one lattice motion -- a
+  translation step of at most ``√2/sub`` or a rotation by one heading step --
+  every point of the robot stays within ``margin`` of where it is at one of the
+  two end poses (half a translation step, or the chord ``2 R sin(Δθ/4)`` of a
+  half rotation), so checking both end poses proves the whole motion, with the
+  translation and the rotation interpolated in between, collision free.  No
+  motion is ever output that was not proved this way.
+* The margin is a small fraction of the robot's size (3.5% of its
+  circumscribed radius, 4.5% where that buys a lattice on the cell centres),
+  never below :data:`MIN_MARGIN` cells; the lattice is as coarse as that
+  margin allows, so a robot of 0.8 m on a 3 cm map gets 72 headings on the
+  cell centres and a 10-cell robot on a coarse map 72 headings on a
+  quarter-cell lattice.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from .shape import Shape
 
-__all__ = ["MARGIN", "SUB", "STEP", "Footprint", "polygon_at", "cells_touching",
-           "orientation_count", "footprint_clearance", "point_in_polygon"]
+__all__ = ["Lattice", "MIN_MARGIN", "MARGIN_FRACTION", "Footprint", "polygon_at",
+           "cells_touching", "footprint_clearance", "polygon_square_distance",
+           "point_in_polygon", "inscribed_radius"]
 
-#: Clearance kept around the footprint, in cells.
-MARGIN = 0.2
-#: Lattice positions per cell along each axis.
-SUB = 4
-#: Largest displacement of any robot point in one rotation step, in cells.
-STEP = 0.4
+#: The smallest margin (cells) kept around a footprint.
+MIN_MARGIN = 0.2
+#: The margin as a fraction of the robot's circumscribed radius (when larger).
+MARGIN_FRACTION = 0.035
+#: A large robot may trade a margin of up to this fraction of its radius for a lattice on
+#: the cell centres alone (``sub = 1``, which needs a margin of at least √2/2 cells).
+COARSE_FRACTION = 0.045
+#: The finest position lattice: 4 positions per cell along each axis.
+MAX_SUB = 4
 
 
+@dataclass(frozen=True)
+class Lattice:
+    """The pose lattice of one shape: ``sub`` positions per cell, ``headings`` angles,
+    and the ``margin`` (cells) that proves every lattice motion between two free poses."""
 
-def orientation_count(radius: float) -> int:
-    """Headings on the lattice: enough that one step moves no point more than STEP."""
-    k = math.ceil(2 * math.pi * max(radius, 0.5) / STEP)
-    k = int(math.ceil(k / 8) * 8)
-    return int(min(max(k, 16), 360))
+    sub: int
+    headings: int
+    margin: float
+
+    @classmethod
+    def for_radius(cls, radius: float) -> Lattice:
+        """The coarsest lattice whose motions the margin covers, for a circumscribed radius."""
+        r = max(float(radius), 0.5)
+        margin = max(MARGIN_FRACTION * r, MIN_MARGIN)
+        # half a diagonal step, sqrt(2) / (2 sub), within the margin
+        sub = min(max(math.ceil(math.sqrt(2.0) / (2.0 * margin) - 1e-9), 1), MAX_SUB)
+        if sub > 1 and COARSE_FRACTION * r >= math.sqrt(0.5):
+            sub, margin = 1, COARSE_FRACTION * r
+        margin = max(margin, math.sqrt(2.0) / (2.0 * sub))
+        # the chord of half a heading step, 2 r sin(pi / (2 K)), within the margin
+        k = math.pi / (2.0 * math.asin(min(margin / (2.0 * r), 1.0)))
+        k = int(min(max(math.ceil(k / 8 - 1e-9) * 8, 16), 360))
+        return cls(sub=sub, headings=k, margin=margin)
+
+    @property
+    def step(self) -> float:
+        """The translation step, in cells."""
+        return 1.0 / self.sub
 
 
 def polygon_at(outline: np.ndarray, x: float, y: float, theta_deg: float) -> np.ndarray:
@@ -95,28 +128,35 @@ def cells_touching(poly: np.ndarray, half: float) -> np.ndarray:
 
 
 class Footprint:
-    """A shape's grown footprints on the pose lattice, cached by (phase, heading)."""
+    """A shape's grown footprints on its pose lattice, cached by (phase, heading)."""
 
-    def __init__(self, shape: Shape, k: int | None = None, margin: float = MARGIN) -> None:
+    def __init__(self, shape: Shape, lattice: Lattice | None = None) -> None:
         self.shape = shape
         self.outline = shape.outline()
         self.radius = shape.circumradius
-        self.K = k or orientation_count(self.radius + margin)
-        self.margin = margin
+        self.lattice = lattice or Lattice.for_radius(self.radius)
+        self.K = self.lattice.headings
+        self.sub = self.lattice.sub
+        self.margin = self.lattice.margin
         self._cache: dict[tuple[int, int, int], np.ndarray] = {}
 
     def theta(self, k: int) -> float:
+        """Heading ``k`` in degrees."""
         return (k % self.K) * 360.0 / self.K
 
     def heading_index(self, theta_deg: float) -> int:
+        """The lattice heading nearest to ``theta_deg``."""
         return int(round((theta_deg % 360.0) * self.K / 360.0)) % self.K
 
     def cells_hit(self, px: int, py: int, k: int) -> np.ndarray:
-        """Cells hit by the grown footprint at sub-cell phase ``(px, py)``, heading ``k``."""
+        """Cells ``(drow, dcol)`` hit by the grown footprint at phase ``(px, py)``, heading ``k``.
+
+        The position is ``(px / sub, py / sub)`` cells from the centre of cell ``(0, 0)``.
+        """
         key = (px, py, k % self.K)
         off = self._cache.get(key)
         if off is None:
-            poly = polygon_at(self.outline, px / SUB, py / SUB, self.theta(k))
+            poly = polygon_at(self.outline, px / self.sub, py / self.sub, self.theta(k))
             off = cells_touching(poly, 0.5 + self.margin)
             self._cache[key] = off
         return off
@@ -152,24 +192,32 @@ def footprint_clearance(free: np.ndarray, outline: np.ndarray, x, y, theta,
             continue
         by = (rr + r0).astype(float)
         bx = (cc + c0).astype(float)
-        d = _poly_square_distance(poly, bx, by)
+        d = polygon_square_distance(poly, bx, by)
         best = min(best, float(d.min()))
         if best <= 0.0:
             return 0.0
     return best
 
 
-def _poly_square_distance(poly: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
-    """Distance from a polygon to each unit square centred at ``(bx, by)``."""
+def polygon_square_distance(poly: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
+    """Exact distance from a polygon to each closed unit square centred at ``(bx, by)``.
+
+    0 where they meet: a polygon vertex in the square, a square corner in the
+    polygon, or an edge of one crossing an edge of the other.  Otherwise the
+    two are apart and the distance is the smallest from a vertex of one to an
+    edge of the other.
+    """
+    poly = np.asarray(poly, dtype=np.float64)
+    bx = np.asarray(bx, dtype=np.float64)
+    by = np.asarray(by, dtype=np.float64)
     n = len(poly)
     d = np.full(bx.size, np.inf)
-    # polygon vertices to squares
+    # polygon vertices to squares (0 when inside one)
     for vx, vy in poly:
         ex = np.maximum(np.abs(vx - bx) - 0.5, 0.0)
         ey = np.maximum(np.abs(vy - by) - 0.5, 0.0)
         d = np.minimum(d, np.hypot(ex, ey))
-    # square corners to polygon edges
-    corners = [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5)]
+    corners = ((-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5))
     for i in range(n):
         ax, ay = poly[i]
         qx, qy = poly[(i + 1) % n]
@@ -179,9 +227,37 @@ def _poly_square_distance(poly: np.ndarray, bx: np.ndarray, by: np.ndarray) -> n
             px_, py_ = bx + ox, by + oy
             t = np.clip(((px_ - ax) * ux + (py_ - ay) * uy) / ll, 0.0, 1.0)
             d = np.minimum(d, np.hypot(px_ - (ax + t * ux), py_ - (ay + t * uy)))
-    # overlap: a square centre inside the polygon, or touching (distance 0 already)
-    d[point_in_polygon(poly, bx, by)] = 0.0
+        # the edge crossing the square (Liang-Barsky): they meet
+        lo = np.zeros(bx.size)
+        hi = np.ones(bx.size)
+        ok = np.ones(bx.size, dtype=bool)
+        for p, q in ((-ux, ax - (bx - 0.5)), (ux, (bx + 0.5) - ax),
+                     (-uy, ay - (by - 0.5)), (uy, (by + 0.5) - ay)):
+            if p == 0:
+                ok &= q >= 0
+            else:
+                t = q / p
+                if p < 0:
+                    lo = np.maximum(lo, t)
+                else:
+                    hi = np.minimum(hi, t)
+        d[ok & (lo <= hi)] = 0.0
+    # a square corner (or the whole square) inside the polygon: they meet
+    for ox, oy in corners:
+        d[point_in_polygon(poly, bx + ox, by + oy)] = 0.0
     return d
+
+
+def inscribed_radius(outline: np.ndarray) -> float:
+    """Radius of the largest disc about the body origin inside the polygon (0 if outside)."""
+    pts = np.asarray(outline, dtype=np.float64)
+    if not point_in_polygon(pts, np.zeros(1), np.zeros(1))[0]:
+        return 0.0
+    a, b = pts, np.roll(pts, -1, axis=0)
+    e = b - a
+    t = np.clip(-(a * e).sum(axis=1) / (e * e).sum(axis=1), 0.0, 1.0)
+    foot = a + t[:, None] * e
+    return float(np.hypot(foot[:, 0], foot[:, 1]).min())
 
 
 def point_in_polygon(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -9,11 +9,13 @@ from hypothesis import strategies as st
 from fluidplan.core.shapes import Shape
 from fluidplan.core.shapes.cspace import ConfigurationSpace
 from fluidplan.core.shapes.footprint import (
-    MARGIN,
-    SUB,
+    MIN_MARGIN,
     Footprint,
+    Lattice,
     footprint_clearance,
+    inscribed_radius,
     polygon_at,
+    polygon_square_distance,
 )
 from tests.builders import three_rooms
 from tests.shape_checker import check_motion, pose_hits, triangulate
@@ -29,7 +31,7 @@ SHAPES = [RECT, TRIANGLE, ELL, BIG, Shape("circle", radius=2.5)]
 @given(st.sampled_from(SHAPES), st.floats(0, 0.99), st.floats(0, 0.99), st.floats(0, 360))
 def test_grown_footprint_covers_every_cell_the_checker_sees(shape, fx, fy, theta):
     """The planner's raster (grown by MARGIN) holds every cell the footprint touches."""
-    fp = Footprint(shape, k=8)
+    fp = Footprint(shape, Lattice(sub=1, headings=8, margin=MIN_MARGIN))
     off, cy, cx = fp.offsets_at(10 + fx, 10 + fy, theta)
     planner_cells = {(cy + int(r), cx + int(c)) for r, c in off}
     tris = triangulate(shape.outline())
@@ -52,8 +54,11 @@ def test_polygon_placement_convention():
     np.testing.assert_allclose(left, [0.0, -1.0], atol=1e-12)
 
 
+_CS: dict = {}
+
+
 @settings(max_examples=60, deadline=None)
-@given(st.sampled_from([RECT, TRIANGLE, ELL]), st.integers(0, 70 * SUB), st.integers(0, 70 * SUB),
+@given(st.sampled_from([RECT, TRIANGLE, ELL]), st.integers(0, 140), st.integers(0, 140),
        st.integers(0, 10_000), st.sampled_from([(1, 0, 0), (0, 1, 0), (1, 1, 0), (1, -1, 0),
                                                 (0, 0, 1), (0, 0, -1)]))
 def test_every_lattice_motion_between_free_poses_is_collision_free(shape, ix, iy, k, move):
@@ -64,14 +69,15 @@ def test_every_lattice_motion_between_free_poses_is_collision_free(shape, ix, iy
     anywhere along the interpolated motion.
     """
     free = three_rooms()
-    cs = ConfigurationSpace(free, shape)
+    cs = _CS.setdefault(shape.key, ConfigurationSpace(free, shape))
     k %= cs.fp.K
     dx, dy, dk = move
+    sub = cs.fp.sub
     a, b = (ix, iy, k), (ix + dx, iy + dy, (k + dk) % cs.fp.K)
     if not (cs.lattice_free(*a) and cs.lattice_free(*b)):
         return
-    xs = [a[0] / SUB, b[0] / SUB]
-    ys = [a[1] / SUB, b[1] / SUB]
+    xs = [a[0] / sub, b[0] / sub]
+    ys = [a[1] / sub, b[1] / sub]
     th = [cs.fp.theta(a[2]), cs.fp.theta(b[2])]
     assert check_motion(~free, shape.outline(), xs, ys, th) == []
 
@@ -88,4 +94,37 @@ def test_footprint_clearance_by_hand():
     # touching a wall square is clearance 0
     got = footprint_clearance(free, rect, np.array([2.5]), np.array([5.0]), np.array([0.0]))
     assert got == 0.0
-    assert MARGIN > 0
+
+
+def test_polygon_square_distance_by_hand():
+    # a unit-high sliver crossing a square without a vertex in it or its centre inside it
+    sliver = np.array([[-5.0, 0.2], [5.0, 0.2], [5.0, 0.4], [-5.0, 0.4]])
+    assert polygon_square_distance(sliver, np.array([0.0]), np.array([0.0]))[0] == 0.0
+    # a triangle whose corner region covers the square's corner only
+    tri = np.array([[0.3, 0.3], [3.0, 0.3], [0.3, 3.0]])
+    assert polygon_square_distance(tri, np.array([0.0]), np.array([0.0]))[0] == 0.0
+    # apart: vertex (2, 0.2) of the box to the square [-0.5, 0.5]^2 is 1.5 away
+    box = np.array([[2.0, -0.2], [3.0, -0.2], [3.0, 0.2], [2.0, 0.2]])
+    assert abs(polygon_square_distance(box, np.array([0.0]), np.array([0.0]))[0] - 1.5) < 1e-12
+    # a square corner (0.5, 0.5) to the edge x + y = 2 of a triangle: 1 / sqrt(2)
+    far = np.array([[2.0, 0.0], [3.0, 0.0], [0.0, 3.0], [0.0, 2.0]])
+    got = polygon_square_distance(far, np.array([0.0]), np.array([0.0]))[0]
+    assert abs(got - 1.0 / np.sqrt(2.0)) < 1e-12
+
+
+def test_inscribed_radius_by_hand():
+    assert inscribed_radius(Shape("rectangle", length=10, width=4).outline()) == 2.0
+    # the triangle's nearest edge runs from (-3, -2) to (4, 0): 8 / sqrt(53) from the origin
+    assert abs(inscribed_radius(TRIANGLE.outline()) - 8.0 / np.sqrt(53.0)) < 1e-12
+    # an outline that does not hold its origin has none
+    assert inscribed_radius(np.array([[1.0, 1.0], [2.0, 1.0], [2.0, 2.0]])) == 0.0
+
+
+def test_lattice_motions_are_covered_by_the_margin():
+    """The margin bounds how far a point moves in half a step, for every lattice."""
+    for r in (0.5, 2.0, 5.2, 10.0, 16.7, 40.0):
+        lat = Lattice.for_radius(r)
+        half_translation = np.sqrt(2.0) / (2 * lat.sub)
+        half_rotation = 2 * r * np.sin(np.pi / (2 * lat.headings))
+        assert half_translation <= lat.margin + 1e-12 and half_rotation <= lat.margin + 1e-12
+        assert lat.margin >= MIN_MARGIN and lat.headings % 8 == 0

@@ -18,6 +18,7 @@ from fluidplan.core.grid import label_regions
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual
+from fluidplan.core.solvers._kernels import index_dtype
 
 FAMILIES = sorted(gallery.FAMILIES)
 
@@ -30,33 +31,6 @@ def rhs(n, sink=None):
     f = np.full(n, 1.0 / n)
     f[n // 2 if sink is None else sink] -= 1.0
     return f
-
-
-# -- sparse helpers --------------------------------------------------------------------
-
-@pytest.mark.parametrize("merge", [False, True])
-def test_csr_from_coo_matches_scipy(merge):
-    rng = np.random.default_rng(0)
-    rows = rng.integers(0, 40, 300)
-    cols = rng.integers(0, 30, 300)
-    vals = rng.random(300)
-    m = mg._Csr.from_coo(40, 30, rows, cols, vals, merge=merge)
-    ref = sp.coo_matrix((vals, (rows, cols)), shape=(40, 30)).toarray()
-    np.testing.assert_allclose(m.scipy().toarray(), ref, rtol=1e-14)
-    if merge:
-        assert m.nnz == np.count_nonzero(ref)
-    x = rng.random(30)
-    y = np.ones(40)
-    m.addmul(x, y)                       # accumulates: y += A x
-    np.testing.assert_allclose(y, 1.0 + ref @ x, rtol=1e-13)
-    np.testing.assert_array_equal(m.rows(), np.repeat(np.arange(40), np.diff(m.indptr)))
-    s = m.row_slice(5, 17)
-    np.testing.assert_allclose(s.scipy().toarray(), ref[5:17], rtol=1e-14)
-
-
-def test_dot_is_an_inner_product():
-    x = np.linspace(-1.0, 2.0, 1001)
-    assert mg._dot(x, x) == pytest.approx(float(x @ x), rel=1e-14)
 
 
 # -- levels ---------------------------------------------------------------------------
@@ -203,7 +177,7 @@ def test_elimination_is_exact():
 @pytest.mark.parametrize("family", FAMILIES)
 def test_cell_blocks_are_the_block_components_of_a_grid_graph(family):
     g = graph(family, 128, seed=5)
-    it = mg._itype(g.n)
+    it = index_dtype(g.n)
     br, bc = g.rows.astype(it), g.cols.astype(it)
     a, b = g.edges[:, 0].astype(it), g.edges[:, 1].astype(it)
     assert mg._is_grid_graph(br, bc, a.size)
@@ -286,7 +260,7 @@ def test_colouring_is_proper(seed):
 
 def test_damaged_grid_graphs_take_the_graph_search():
     g = graph("forest", 64)
-    it = mg._itype(g.n)
+    it = index_dtype(g.n)
     br, bc = g.rows.astype(it), g.cols.astype(it)
     assert not mg._is_grid_graph(br, bc, g.edges.shape[0] - 1)
     assert not mg._is_grid_graph(np.concatenate([br, br[:1]]), np.concatenate([bc, bc[:1]]),
@@ -375,16 +349,6 @@ def test_w_cycles_and_v_cycles_converge():
         x, it, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=200,
                              precond_ax=h.apply_ax)
         assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
-
-
-def test_without_scipys_private_kernels(monkeypatch):
-    monkeypatch.setattr(mg, "_ST", None)
-    g = graph("rooms")
-    f = rhs(g.n)
-    h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    x, it, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100,
-                         precond_ax=h.apply_ax)
-    assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
 
 
 # -- the black Schur complement -------------------------------------------------------------

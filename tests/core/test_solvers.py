@@ -304,34 +304,6 @@ def test_mam_sweeps_are_gauss_seidel(reverse):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=f"grid {k}")
 
 
-@pytest.mark.parametrize("compiled", [True, False])
-def test_neighbour_sums_match_the_stencil(compiled, monkeypatch):
-    """The residual check's ``L x`` (scipy's COO kernel, or bincounts) against array shifts."""
-    import fluidplan.core.solvers as solvers
-
-    if compiled:
-        assert solvers._COO_MATVEC is not None, "scipy's COO kernel did not load"
-    else:
-        monkeypatch.setattr(solvers, "_COO_MATVEC", None)
-    free = gallery.caves(60, 70, seed=4)
-    g = grid_graph(free)
-    x = np.random.default_rng(3).standard_normal(g.n)
-    want = stencil_laplacian(g.scatter(x), free)[g.rows, g.cols]
-    np.testing.assert_allclose(solvers.apply_operator(g.edges, g.n, x), want, atol=1e-12)
-    f = np.full(g.n, 1.0 / g.n)
-    f[0] -= 1.0
-    res, floor = solvers.residual_and_floor(g.edges, f, x)
-    assert res == pytest.approx(np.linalg.norm(f - want) / np.linalg.norm(f), rel=1e-12)
-    assert 0.0 < floor < 1e-12
-    for bad in (g.n, -1):
-        e = g.edges.copy()
-        e[5, 1] = bad
-        with pytest.raises(ValueError, match="names"):
-            solvers.neighbour_sums(e, g.n, [x])
-    with pytest.raises(ValueError, match="one value per node"):
-        solvers.neighbour_sums(g.edges, g.n, [x[:-1]])
-
-
 @pytest.mark.parametrize("method", ["mam", "sor"])
 def test_a_residual_stalled_at_the_float64_floor_ends_the_iteration(method):
     """With the tolerance below the floor the residual can never pass; the iteration stops

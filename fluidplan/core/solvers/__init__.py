@@ -26,6 +26,8 @@ from ...errors import ConvergenceError
 from ..laplacian import edge_laplacian
 from ..problem import SolverOptions
 from . import multigrid as _mg
+from ._kernels import dot
+from .residual import StallDetector, relative_residual, residual_and_floor, residual_floor
 from .sor import optimal_omega, sor
 
 __all__ = ["SolveInfo", "solve_system", "relative_residual", "residual_floor", "DIRECT_LIMIT",
@@ -66,134 +68,6 @@ class SolveInfo:
         }
 
 
-def _load_coo_matvec():
-    """scipy's compiled ``y += A x`` for a COO matrix, checked once; ``None`` if unusable.
-
-    Private scipy API, so the weighted ``bincount`` stays as the fallback.  On the
-    1024² forest (1.6M edges) the two directions of ``W x`` took 4 ms this way and
-    36 ms as two weighted bincounts.
-    """
-    try:
-        from scipy.sparse._sparsetools import coo_matvec
-
-        y = np.zeros(2)
-        coo_matvec(3, np.array([0, 1, 1], dtype=np.int32), np.array([1, 0, 1], dtype=np.int32),
-                   np.ones(3), np.array([2.0, 5.0]), y)
-        if y[0] == 5.0 and y[1] == 7.0:
-            return coo_matvec
-    except Exception:  # pragma: no cover - a changed private API
-        pass
-    return None  # pragma: no cover
-
-
-_COO_MATVEC = _load_coo_matvec()
-
-
-def neighbour_sums(edges: np.ndarray, n: int, vectors) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The degree of every node, and ``W v`` for each ``v`` (``W`` the 0/1 adjacency).
-
-    ``(W v)_i`` is the sum of ``v`` over the neighbours of ``i``, straight from the
-    edge list (each edge once, both directions counted): the independent check
-    of every solver, so no matrix of theirs is used.
-    """
-    a = np.ascontiguousarray(edges[:, 0])
-    b = np.ascontiguousarray(edges[:, 1])
-    # the compiled kernel checks nothing: every index must name a node, every vector fit
-    if a.size:
-        lo, hi = min(int(a.min()), int(b.min())), max(int(a.max()), int(b.max()))
-        if lo < 0 or hi >= n:
-            raise ValueError(f"an edge names node {lo if lo < 0 else hi} of a {n}-node graph")
-    deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    vectors = [np.ascontiguousarray(v, dtype=np.float64) for v in vectors]
-    if any(v.shape != (n,) for v in vectors):
-        raise ValueError(f"a vector does not have one value per node ({n})")
-    out = []
-    fast = (_COO_MATVEC is not None and a.dtype == b.dtype
-            and a.dtype in (np.dtype(np.int32), np.dtype(np.int64)))
-    ones = np.ones(a.size) if fast else None
-    for v in vectors:
-        if fast:
-            y = np.zeros(n)
-            _COO_MATVEC(a.size, a, b, ones, v, y)
-            _COO_MATVEC(a.size, b, a, ones, v, y)
-        else:
-            y = np.bincount(a, weights=v[b], minlength=n)
-            y += np.bincount(b, weights=v[a], minlength=n)
-        out.append(y)
-    return deg, out
-
-
-def apply_operator(edges: np.ndarray, n: int, x: np.ndarray) -> np.ndarray:
-    """``L x`` from the edge list (no matrix kept): ``deg x - W x`` (Eq. 10's 5-point stencil)."""
-    deg, (wx,) = neighbour_sums(edges, n, [x])
-    y = deg * x
-    y -= wx
-    return y
-
-
-def relative_residual(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
-    """``||f - L x|| / ||f||`` (the stopping test reported in ``meta``)."""
-    nf = float(np.linalg.norm(f))
-    if nf == 0.0:
-        return 0.0
-    return float(np.linalg.norm(f - apply_operator(edges, f.size, x))) / nf
-
-
-def residual_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> float:
-    """The smallest relative residual float64 can certify for ``x``.
-
-    Rounding ``φ`` to float64 alone perturbs each ``(L φ)_i`` by up to about
-    ``ε (|L| |φ|)_i``; summed over a large maze with ``φ`` spanning orders of
-    magnitude (DESIGN-NOTES §3, "dynamic range") this exceeds ``1e-10 ||f||``.
-    A residual at or below this floor is as converged as float64 allows; the
-    per-cell emission error it implies is still ``~ε |φ|``, far below any
-    cell's emission.
-    """
-    return residual_and_floor(edges, f, x)[1]
-
-
-def residual_and_floor(edges: np.ndarray, f: np.ndarray, x: np.ndarray) -> tuple[float, float]:
-    """:func:`relative_residual` and :func:`residual_floor` at once, sharing the passes."""
-    nf = float(np.linalg.norm(f))
-    if nf == 0.0:
-        return 0.0, 0.0
-    ax = np.abs(x)
-    deg, (wx, wax) = neighbour_sums(edges, f.size, [x, ax])
-    lx = deg * x
-    lx -= wx
-    res = float(np.linalg.norm(f - lx)) / nf
-    bound = deg * ax
-    bound += wax
-    bound += np.abs(f)
-    return res, float(np.finfo(np.float64).eps * np.linalg.norm(bound) / nf)
-
-
-class _Stall:
-    """Tells an iteration to stop once its residual has stalled at float64's floor.
-
-    Where the floor lies above the tolerance (large mazes: DESIGN-NOTES §3) the
-    residual can never pass the test, and the seed's MAM ran its 2000 cycles
-    (425 s on the 1024² maze) at 1.6e-10 under a floor of 2.4e-10.  After
-    ``patience`` checks without a 10% gain, the floor is computed (one pass);
-    within twice of it the iteration ends and :func:`solve_system` judges the
-    result, as it judges every solver's.
-    """
-
-    def __init__(self, edges, f, patience: int = 5):
-        self.edges, self.f, self.patience = edges, f, patience
-        self.best, self.since = math.inf, 0
-
-    def __call__(self, res: float, x: np.ndarray) -> bool:
-        if res < 0.9 * self.best:
-            self.best, self.since = res, 0
-            return False
-        self.since += 1
-        if self.since < self.patience:
-            return False
-        self.since = 0
-        return res <= 2.0 * residual_floor(self.edges, self.f, x)
-
-
 def _direct(edges, f):
     n = f.size
     if n == 1:
@@ -208,7 +82,7 @@ def _direct(edges, f):
 def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     h = _mg.build_hierarchy(rows, cols, edges)
     rhs = h.to_fine(f)
-    nf = math.sqrt(_mg._dot(rhs, rhs)) or 1.0
+    nf = math.sqrt(dot(rhs, rhs)) or 1.0
     eps = float(np.finfo(np.float64).eps)
     dmax = h.max_degree()
     # |L x| <= 2 dmax |x|: the rounding floor is at most eps 2 dmax |x| / |f| (+ eps); FCG
@@ -239,10 +113,10 @@ def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
         # (bounded here by eps (2 dmax |x| + |f|) / |f|): a clear pass needs no more,
         # anything closer is decided exactly as solve_system will decide it
         r = rhs - h.matvec(x)
-        res = math.sqrt(_mg._dot(r, r)) / nf
+        res = math.sqrt(dot(r, r)) / nf
         del r
         if dmax is not None:
-            bound = eps * (2.0 * dmax * math.sqrt(_mg._dot(x, x)) + nf) / nf
+            bound = eps * (2.0 * dmax * math.sqrt(dot(x, x)) + nf) / nf
             if res + 4.0 * bound < 0.9 * tol:
                 break
         xu = h.from_fine(x)
@@ -267,7 +141,7 @@ def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callba
     x = np.zeros_like(f)
     upd = math.inf
     it = 0
-    stalled = _Stall(edges, f)
+    stalled = StallDetector(edges, f)
     for it in range(1, maxiter + 1):
         old = x.copy()
         x = h.cycle(f, x)
@@ -331,7 +205,7 @@ def solve_system(rows, cols, edges, f, options: SolverOptions | None = None, *,
             x, iterations, _, upd = sor(
                 rows, cols, edges, f, omega=omega, tol=tol, maxiter=maxiter or 20000,
                 stop=options.stop, mu=options.mu or 1e-3, callback=callback,
-                residual=lambda v: relative_residual(edges, f, v), stalled=_Stall(edges, f))
+                residual=lambda v: relative_residual(edges, f, v), stalled=StallDetector(edges, f))
         elif name == "mam":
             x, iterations, upd, info_levels = _mam(
                 rows, cols, edges, f, levels=options.levels or 4, sweeps=3, tol=tol,

@@ -41,16 +41,11 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..laplacian import edge_laplacian
-from .multigrid import _Csr, entry_rows
+from ._kernels import Csr, entry_rows
 
 __all__ = ["MAMHierarchy", "build_mam"]
 
 OMEGA_P = 2.0 / 3.0   # damping of the Jacobi step that smooths the interpolation
-
-
-def _raw(m: sp.csr_matrix, factor: float = 1.0) -> _Csr:
-    m = m.tocsr()
-    return _Csr(m.shape[0], m.shape[1], m.indptr, m.indices, m.data * factor)
 
 
 @dataclass(eq=False)
@@ -59,15 +54,15 @@ class _Level:
     numbered red first: ``bounds``), lexicographic on the coarse grids (``lu``)."""
 
     n: int
-    neg_a: _Csr                 # -A (so that ``r = b; neg_a.addmul(x, r)`` is ``b - A x``)
+    neg_a: Csr                 # -A (so that ``r = b; neg_a.addmul(x, r)`` is ``b - A x``)
     invd: np.ndarray
     bounds: np.ndarray | None = None    # red-black: colour k is [bounds[k], bounds[k + 1])
     slabs: list | None = None           # red-black: the rows of -A of each colour
     lu: object = None                   # lexicographic: D + L, factored (no fill)
-    neg_upper: _Csr | None = None       # lexicographic: -U (strictly upper part)
-    neg_lower: _Csr | None = None       # lexicographic: -L (strictly lower part)
-    p: _Csr | None = None       # interpolation from the next level
-    r: _Csr | None = None       # restriction Pᵀ
+    neg_upper: Csr | None = None       # lexicographic: -U (strictly upper part)
+    neg_lower: Csr | None = None       # lexicographic: -L (strictly lower part)
+    p: Csr | None = None       # interpolation from the next level
+    r: Csr | None = None       # restriction Pᵀ
 
     def sweep(self, b: np.ndarray, x: np.ndarray, reverse: bool = False) -> None:
         """One Gauss-Seidel sweep, in place (backward: the reverse order)."""
@@ -105,9 +100,9 @@ def _red_black_level(a: sp.csr_matrix, red: np.ndarray) -> tuple[_Level, np.ndar
     a = a[order][:, order].tocsr()
     nr = int(red.sum())
     bounds = np.array([0, nr, a.shape[0]], dtype=np.int64)
-    slabs = [_raw(a[:nr], -1.0), _raw(a[nr:], -1.0)]
-    return _Level(n=a.shape[0], neg_a=_raw(a, -1.0), invd=1.0 / _diagonal(a), bounds=bounds,
-                  slabs=slabs), order
+    slabs = [Csr.from_scipy(a[:nr], -1.0), Csr.from_scipy(a[nr:], -1.0)]
+    return _Level(n=a.shape[0], neg_a=Csr.from_scipy(a, -1.0), invd=1.0 / _diagonal(a),
+                  bounds=bounds, slabs=slabs), order
 
 
 def _lexicographic_level(a: sp.csr_matrix) -> _Level:
@@ -117,18 +112,18 @@ def _lexicographic_level(a: sp.csr_matrix) -> _Level:
     rows = entry_rows(a.indptr, a.indices.dtype)
     cols, vals = a.indices, a.data
     lo, up = cols < rows, cols > rows
-    neg_lower = _Csr.from_coo(n, n, rows[lo], cols[lo], -vals[lo])
-    neg_upper = _Csr.from_coo(n, n, rows[up], cols[up], -vals[up])
+    neg_lower = Csr.from_coo(n, n, rows[lo], cols[lo], -vals[lo])
+    neg_upper = Csr.from_coo(n, n, rows[up], cols[up], -vals[up])
     # D + U in CSR is (D + U)ᵀ in CSC, which is D + L because A is symmetric (the Galerkin
     # products are, to rounding: 2e-16 of the entries); SuperLU on the triangle
     # itself, natural order and no pivoting, factors it with no fill
     diag = np.arange(n, dtype=rows.dtype)
-    du = _Csr.from_coo(n, n, np.concatenate([rows[up], diag]), np.concatenate([cols[up], diag]),
+    du = Csr.from_coo(n, n, np.concatenate([rows[up], diag]), np.concatenate([cols[up], diag]),
                        np.concatenate([vals[up], d]), merge=True)
     lower = sp.csc_matrix((du.data, du.indices, du.indptr), shape=(n, n))
     lu = splu(lower, permc_spec="NATURAL", diag_pivot_thresh=0.0,
               options={"SymmetricMode": True})
-    return _Level(n=n, neg_a=_raw(a, -1.0), invd=1.0 / d, lu=lu, neg_upper=neg_upper,
+    return _Level(n=n, neg_a=Csr.from_scipy(a, -1.0), invd=1.0 / d, lu=lu, neg_upper=neg_upper,
                   neg_lower=neg_lower)
 
 
@@ -139,7 +134,7 @@ def _tentative(rows, cols, a: sp.csr_matrix) -> tuple[sp.csr_matrix, np.ndarray,
     r = entry_rows(a.indptr, a.indices.dtype)
     c = a.indices
     inside = (r != c) & (key[r] == key[c])
-    g = _Csr.from_coo(n, n, r[inside], c[inside], np.ones(int(inside.sum()))).scipy()
+    g = Csr.from_coo(n, n, r[inside], c[inside], np.ones(int(inside.sum()))).scipy()
     nc, agg = connected_components(g, directed=False)
     pt = sp.csr_matrix((np.ones(n), agg, np.arange(n + 1)), shape=(n, nc))
     crow = np.zeros(nc, dtype=np.int64)
@@ -206,12 +201,12 @@ def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: 
     top, order = _red_black_level(mats[0], ((rows + cols) & 1) == 0)
     out = [top] + [_lexicographic_level(m) for m in mats[1:len(mats) - exact]]
     if exact:           # Ω8h is solved, not relaxed
-        out.append(_Level(n=mats[-1].shape[0], neg_a=_raw(mats[-1], -1.0),
+        out.append(_Level(n=mats[-1].shape[0], neg_a=Csr.from_scipy(mats[-1], -1.0),
                           invd=1.0 / _diagonal(mats[-1])))
     for k, p in enumerate(ps):
         pk = (p[order] if k == 0 else p).tocsr()
-        out[k].p = _raw(pk)
-        out[k].r = _raw(pk.T.tocsr())
+        out[k].p = Csr.from_scipy(pk)
+        out[k].r = Csr.from_scipy(pk.T.tocsr())
     lu = None
     if exact:
         lu = splu(mats[-1][1:, 1:].tocsc())

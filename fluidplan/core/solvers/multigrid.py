@@ -59,7 +59,7 @@ memory traffic or a Python-level call, so both are counted:
 * Sparse products call scipy's compiled ``csr_matvec`` kernel directly
   (``y += A x`` in place, int32 indices) when it is available; every level
   owns its work vectors; flexible CG updates its vectors chunk by chunk.
-* Inner products avoid multithreaded BLAS (:func:`_dot`): on a shared
+* Inner products avoid multithreaded BLAS (:func:`._kernels.dot`): on a shared
   machine one threaded ``ddot`` was measured at 8 ms instead of 0.5 ms.
 * Setup works on int32 triplets with scipy's linear COO-to-CSR kernel; on the
   full grid graph the fine level's aggregates come from the cells alone
@@ -80,6 +80,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..laplacian import edge_laplacian
+from ._kernels import Csr, dot, index_dtype, node_priority, setup_without_huge_pages
 
 __all__ = ["Hierarchy", "build_hierarchy", "fcg"]
 
@@ -100,136 +101,6 @@ AGG_SHIFT = 1
 GAMMA = 1.5
 
 
-def _load_sparsetools():
-    """scipy's compiled CSR kernels, checked once on a tiny matrix; ``None`` if unusable.
-
-    ``csr_matvec`` is ``y += A x`` in place (no temporary, no Python-level
-    checks); ``coo_tocsr`` is a linear counting sort; ``csr_sort_indices`` and
-    ``csr_sum_duplicates`` merge parallel entries.  They are private scipy API,
-    so every use has a public fallback.
-    """
-    try:
-        from scipy.sparse import _sparsetools as st
-
-        r = np.array([1, 0, 1, 1], dtype=np.int32)
-        c = np.array([1, 1, 0, 1], dtype=np.int32)
-        v = np.array([1.0, 2.0, 3.0, 4.0])
-        ip, ix, dx = np.empty(3, np.int32), np.empty(4, np.int32), np.empty(4)
-        st.coo_tocsr(2, 2, 4, r, c, v, ip, ix, dx)
-        st.csr_sort_indices(2, ip, ix, dx)
-        st.csr_sum_duplicates(2, 2, ip, ix, dx)
-        y = np.ones(2)
-        st.csr_matvec(2, 2, ip, ix, dx, np.array([10.0, 100.0]), y)
-        if list(ip) == [0, 1, 3] and y[0] == 201.0 and y[1] == 531.0:
-            return st
-    except Exception:  # pragma: no cover - a changed private API
-        pass
-    return None  # pragma: no cover
-
-
-_ST = _load_sparsetools()
-
-
-def _dot(x: np.ndarray, y: np.ndarray) -> float:
-    """``x · y`` without multithreaded BLAS (single-threaded, predictable on busy cores)."""
-    return float(np.einsum("i,i->", x, y))
-
-
-def _itype(size: int):
-    """The index dtype for arrays indexing ``size`` things (int32 unless too many)."""
-    return np.int32 if size < 2**31 - 1 else np.int64
-
-
-def entry_rows(indptr: np.ndarray, dtype) -> np.ndarray:
-    """The row of every stored entry of a CSR matrix with this ``indptr``."""
-    return np.repeat(np.arange(indptr.size - 1, dtype=dtype), np.diff(indptr))
-
-
-class _Csr:
-    """A CSR matrix kept as raw arrays; :meth:`addmul` is ``y += A @ x`` in place."""
-
-    __slots__ = ("m", "k", "indptr", "indices", "data", "_mat")
-
-    def __init__(self, m: int, k: int, indptr, indices, data):
-        self.m, self.k = int(m), int(k)
-        idx = _itype(max(int(indices.size), self.m, self.k))
-        self.indptr = np.ascontiguousarray(indptr, dtype=idx)
-        self.indices = np.ascontiguousarray(indices, dtype=idx)
-        self.data = np.ascontiguousarray(data, dtype=np.float64)
-        self._mat = None
-        if _ST is None:  # pragma: no cover - fallback
-            self._mat = self.scipy()
-
-    @classmethod
-    def from_coo(cls, m: int, k: int, rows, cols, vals, *, merge: bool = False) -> _Csr:
-        """The ``m x k`` matrix with entries ``(rows, cols, vals)``.
-
-        Parallel entries stay separate unless ``merge`` (they add up either
-        way in a product; merging only saves work).
-        """
-        nnz = int(rows.size)
-        idx = _itype(max(nnz, m, k))
-        vals = np.asarray(vals, dtype=np.float64)
-        if _ST is None:  # pragma: no cover - fallback
-            mat = sp.coo_matrix((vals, (rows, cols)), shape=(m, k)).tocsr()
-            return cls(m, k, mat.indptr, mat.indices, mat.data)
-        indptr = np.empty(m + 1, dtype=idx)
-        indices = np.empty(nnz, dtype=idx)
-        data = np.empty(nnz)
-        _ST.coo_tocsr(m, k, nnz, np.asarray(rows, dtype=idx), np.asarray(cols, dtype=idx),
-                      vals, indptr, indices, data)
-        if merge:
-            _ST.csr_sort_indices(m, indptr, indices, data)
-            _ST.csr_sum_duplicates(m, k, indptr, indices, data)
-            nnz = int(indptr[-1])
-            indices, data = indices[:nnz].copy(), data[:nnz].copy()
-        return cls(m, k, indptr, indices, data)
-
-    @property
-    def nnz(self) -> int:
-        return int(self.data.size)
-
-    def rows(self) -> np.ndarray:
-        """The row of every stored entry."""
-        return entry_rows(self.indptr, self.indices.dtype)
-
-    def remap_columns(self, inv: np.ndarray) -> None:
-        """Renumber the columns: column ``j`` becomes ``inv[j]``."""
-        self.indices = np.ascontiguousarray(inv[self.indices], dtype=self.indices.dtype)
-        if self._mat is not None:  # pragma: no cover - fallback
-            self._mat = self.scipy()
-
-    def scale(self, factor: float) -> None:
-        self.data *= factor
-        if self._mat is not None:  # pragma: no cover - fallback
-            self._mat = self.scipy()
-
-    def row_slice(self, lo: int, hi: int) -> _Csr:
-        s, e = int(self.indptr[lo]), int(self.indptr[hi])
-        return _Csr(hi - lo, self.k, self.indptr[lo:hi + 1] - s, self.indices[s:e],
-                    self.data[s:e])
-
-    def addmul(self, x: np.ndarray, y: np.ndarray) -> None:
-        if self._mat is None:
-            _ST.csr_matvec(self.m, self.k, self.indptr, self.indices, self.data, x, y)
-        else:  # pragma: no cover - fallback
-            y += self._mat @ x
-
-    def matmul(self, x: np.ndarray) -> np.ndarray:
-        y = np.zeros(self.m)
-        self.addmul(x, y)
-        return y
-
-    def scipy(self) -> sp.csr_matrix:
-        return sp.csr_matrix((self.data, self.indices, self.indptr), shape=(self.m, self.k))
-
-
-def _prio(n: int) -> np.ndarray:
-    """A fixed pseudo-random priority per node (deterministic, no RNG state)."""
-    i = np.arange(n, dtype=np.uint64)
-    return (i * np.uint64(2654435761) + np.uint64(12345)) % np.uint64(4294967291)
-
-
 def _coloring(n, a, b, br, bc) -> np.ndarray:
     """A proper colouring: block-lattice parity if it works, else Jones-Plassmann.
 
@@ -243,7 +114,7 @@ def _coloring(n, a, b, br, bc) -> np.ndarray:
         if a.size == 0 or np.all(parity[a] != parity[b]):
             return parity
     deg = np.bincount(a, minlength=n) + np.bincount(b, minlength=n)
-    prio = deg.astype(np.float64) * 2.0**32 + _prio(n).astype(np.float64)
+    prio = deg.astype(np.float64) * 2.0**32 + node_priority(n).astype(np.float64)
     first_fit = n == 0 or int(deg.max()) < 62
     color = np.full(n, -1, dtype=np.int64)
     used = np.zeros(n, dtype=np.int64)      # bit c set: a coloured neighbour has colour c
@@ -291,10 +162,10 @@ class _Smooth:
     upper: list | None = None   # multicolour: the columns of later colours of each slab
     agg: np.ndarray | None = None   # node -> next-level node (aggregation)
     kcycle: bool = False
-    wbr: _Csr | None = None     # red-black: W_br (black rows, red columns)
-    wrbs: _Csr | None = None    # red-black: D_r⁻¹ W_rb (red rows, black columns)
-    rp: _Csr | None = None      # red-black: P_rᵀ W_rb D_b⁻¹ (coarse rows, black columns)
-    m2: _Csr | None = None      # red-black: W_br P_r (black rows, coarse columns)
+    wbr: Csr | None = None     # red-black: W_br (black rows, red columns)
+    wrbs: Csr | None = None    # red-black: D_r⁻¹ W_rb (red rows, black columns)
+    rp: Csr | None = None      # red-black: P_rᵀ W_rb D_b⁻¹ (coarse rows, black columns)
+    m2: Csr | None = None      # red-black: W_br P_r (black rows, coarse columns)
     buf: dict = field(default_factory=dict)
     out_perm: np.ndarray | None = None   # a renumbering of the next level not yet applied
 
@@ -377,20 +248,20 @@ class _Eliminate:
     invd: np.ndarray        # 1 / d_f
     n_next: int = 0
     prev: object = None     # the level before (its output numbering is this level's input)
-    emat: _Csr | None = None    # (nk, |F|): W_CF D_F⁻¹
-    qmat: _Csr | None = None    # (|F|, nk): D_F⁻¹ W_FC
+    emat: Csr | None = None    # (nk, |F|): W_CF D_F⁻¹
+    qmat: Csr | None = None    # (|F|, nk): D_F⁻¹ W_FC
     buf: dict = field(default_factory=dict)
     out_perm: np.ndarray | None = None   # a renumbering of the next level not yet applied
 
     def finalize(self) -> None:
         nk, nf = self.n_next, self.n - self.n_next
         one = self.wt[:, 1] > 0.0            # degree-2 nodes have a second neighbour
-        f = np.arange(nf, dtype=_itype(nf))
+        f = np.arange(nf, dtype=index_dtype(nf))
         r = np.concatenate([f, f[one]])
         c = np.concatenate([self.nbr[:, 0], self.nbr[one, 1]])
         v = np.concatenate([self.wt[:, 0] * self.invd, self.wt[one, 1] * self.invd[one]])
-        self.qmat = _Csr.from_coo(nf, nk, r, c, v)
-        self.emat = _Csr.from_coo(nk, nf, c, r, v)
+        self.qmat = Csr.from_coo(nf, nk, r, c, v)
+        self.emat = Csr.from_coo(nk, nf, c, r, v)
 
     def restrict(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Right-hand side of the Schur complement: b_C + A_CF D_FF⁻¹ b_F (signs of L)."""
@@ -450,7 +321,7 @@ class Hierarchy:
     sweeps: int = 1
     coarse_sweeps: int | None = None   # the seed's schedule relaxes the coarsest level
     info: dict = field(default_factory=dict)
-    A0: _Csr | None = None             # the fine operator, when level 0 cannot apply it
+    A0: Csr | None = None             # the fine operator, when level 0 cannot apply it
     dmax: float | None = None          # the fine operator's largest degree
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
@@ -612,22 +483,22 @@ class Hierarchy:
         buf = lv.buf
         c1, v1 = out, buf["v1"]
         self._fcycle(k, r, c1, v1)
-        rho1 = _dot(c1, v1)
-        a1 = _dot(c1, r)
+        rho1 = dot(c1, v1)
+        a1 = dot(c1, r)
         if not rho1 > 0.0:
             return
         alpha = a1 / rho1
         r2 = buf["r2"]
         np.multiply(v1, -alpha, out=r2)
         r2 += r
-        if _dot(r2, r2) <= KCYCLE_T * KCYCLE_T * _dot(r, r):
+        if dot(r2, r2) <= KCYCLE_T * KCYCLE_T * dot(r, r):
             c1 *= alpha
             return
         c2, v2 = buf["c2"], buf["v2"]
         self._fcycle(k, r2, c2, v2)
-        g = _dot(c2, v1)
-        rho2 = _dot(c2, v2) - g * g / rho1
-        a2 = _dot(c2, r2)
+        g = dot(c2, v1)
+        rho2 = dot(c2, v2) - g * g / rho1
+        a2 = dot(c2, r2)
         if not rho2 > 0.0:
             c1 *= alpha
             return
@@ -642,9 +513,9 @@ class Hierarchy:
         rr, rb = r[:nr], r[nr:]
         c1, v1 = out, buf["v1"]
         self._fcycle(k, r, c1, v1)
-        cr = _dot(c1[:nr], rr)
-        rho1 = cr + _dot(c1[nr:], v1)
-        a1 = cr + _dot(c1[nr:], rb)
+        cr = dot(c1[:nr], rr)
+        rho1 = cr + dot(c1[nr:], v1)
+        a1 = cr + dot(c1[nr:], rb)
         if not rho1 > 0.0:
             return
         alpha = a1 / rho1
@@ -653,18 +524,18 @@ class Hierarchy:
         np.multiply(rr, 1.0 - alpha, out=r2r)
         np.multiply(v1, -alpha, out=r2b)
         r2b += rb
-        nrr = _dot(rr, rr)
-        if ((1.0 - alpha) ** 2 * nrr + _dot(r2b, r2b)
-                <= KCYCLE_T * KCYCLE_T * (nrr + _dot(rb, rb))):
+        nrr = dot(rr, rr)
+        if ((1.0 - alpha) ** 2 * nrr + dot(r2b, r2b)
+                <= KCYCLE_T * KCYCLE_T * (nrr + dot(rb, rb))):
             c1 *= alpha
             return
         c2, v2 = buf["c2"], buf["v2"]
         self._fcycle(k, r2, c2, v2)
-        c2r = _dot(c2[:nr], rr)
+        c2r = dot(c2[:nr], rr)
         c2b = c2[nr:]
-        g = c2r + _dot(c2b, v1)
-        rho2 = (1.0 - alpha) * c2r + _dot(c2b, v2) - g * g / rho1
-        a2 = (1.0 - alpha) * c2r + _dot(c2b, r2b)
+        g = c2r + dot(c2b, v1)
+        rho2 = (1.0 - alpha) * c2r + dot(c2b, v2) - g * g / rho1
+        a2 = (1.0 - alpha) * c2r + dot(c2b, r2b)
         if not rho2 > 0.0:
             c1 *= alpha
             return
@@ -707,18 +578,18 @@ class Hierarchy:
         lv = self.levels[k]
         c1 = self._cycle(k, r)
         v1 = lv.matvec(c1)
-        rho1 = _dot(c1, v1)
-        a1 = _dot(c1, r)
+        rho1 = dot(c1, v1)
+        a1 = dot(c1, r)
         if rho1 <= 0.0:
             return c1
         r2 = r - (a1 / rho1) * v1
-        if _dot(r2, r2) <= KCYCLE_T * KCYCLE_T * _dot(r, r):
+        if dot(r2, r2) <= KCYCLE_T * KCYCLE_T * dot(r, r):
             return (a1 / rho1) * c1
         c2 = self._cycle(k, r2)
         v2 = lv.matvec(c2)
-        g = _dot(c2, v1)
-        rho2 = _dot(c2, v2) - g * g / rho1
-        a2 = _dot(c2, r2)
+        g = dot(c2, v1)
+        rho2 = dot(c2, v2) - g * g / rho1
+        a2 = dot(c2, r2)
         if rho2 <= 0.0:
             return (a1 / rho1) * c1
         return (a1 / rho1 - g * a2 / (rho1 * rho2)) * c1 + (a2 / rho2) * c2
@@ -810,7 +681,7 @@ def _smooth_level(n, a, b, w, br, bc, d=None):
     (red endpoint first on a red-black level).  ``d``, if given, is the
     weighted degree in the old numbering.
     """
-    it = _itype(n)
+    it = index_dtype(n)
     color = _coloring(n, a, b, br, bc)
     ncol = int(color.max()) + 1 if n else 1
     if ncol <= 2:
@@ -840,14 +711,14 @@ def _smooth_level(n, a, b, w, br, bc, d=None):
     invd = np.divide(1.0, d, out=np.zeros(n), where=d > 0)
     if ncol <= 2:
         hi = b - nr
-        wbr = _Csr.from_coo(n - nr, nr, hi, a, w)
+        wbr = Csr.from_coo(n - nr, nr, hi, a, w)
         ws = invd[a]
         ws *= w
-        wrbs = _Csr.from_coo(nr, n - nr, a, hi, ws)
+        wrbs = Csr.from_coo(nr, n - nr, a, hi, ws)
         del hi, ws
         lv = _Smooth(n=n, d=d, invd=invd, bounds=bounds[:3], wbr=wbr, wrbs=wrbs)
     else:
-        W = _Csr.from_coo(n, n, np.concatenate([a, b]), np.concatenate([b, a]),
+        W = Csr.from_coo(n, n, np.concatenate([a, b]), np.concatenate([b, a]),
                           np.concatenate([w, w]))
         slabs = [W.row_slice(int(bounds[k]), int(bounds[k + 1])) for k in range(ncol)]
         lower, upper = [], []
@@ -855,7 +726,7 @@ def _smooth_level(n, a, b, w, br, bc, d=None):
             r = slab.rows()
             low = slab.indices < bounds[k]
             for part, keep in ((lower, low), (upper, ~low)):
-                part.append(_Csr.from_coo(slab.m, n, r[keep], slab.indices[keep],
+                part.append(Csr.from_coo(slab.m, n, r[keep], slab.indices[keep],
                                           slab.data[keep]))
         lv = _Smooth(n=n, d=d, invd=invd, bounds=bounds, slabs=slabs, lower=lower, upper=upper)
     return lv, order, inv, a, b
@@ -886,7 +757,7 @@ def _finalize_smooth(lv: _Smooth, n_next: int, fast: bool, gamma: float = 1.0) -
         m2 = lv.m2 if lv.m2 is not None else _galerkin_rb(lv, n_next)
         rows = m2.rows()
         # P_rᵀ W_rb D_b⁻¹ is the transpose of D_b⁻¹ W_br P_r
-        lv.rp = _Csr.from_coo(n_next, nb, m2.indices, rows, m2.data * lv.invd[nr:][rows])
+        lv.rp = Csr.from_coo(n_next, nb, m2.indices, rows, m2.data * lv.invd[nr:][rows])
         if gamma != 1.0:
             m2.scale(gamma)
         lv.m2 = m2
@@ -896,10 +767,10 @@ def _finalize_smooth(lv: _Smooth, n_next: int, fast: bool, gamma: float = 1.0) -
             return
         last = int(lv.bounds[-2])
         # restriction of the residual (its last colour is zero) and the prolongation
-        it = _itype(n)
-        lv.rp = _Csr.from_coo(n_next, last, lv.agg[:last], np.arange(last, dtype=it),
+        it = index_dtype(n)
+        lv.rp = Csr.from_coo(n_next, last, lv.agg[:last], np.arange(last, dtype=it),
                               np.ones(last))
-        lv.m2 = _Csr.from_coo(n, n_next, np.arange(n, dtype=it), lv.agg, np.full(n, gamma))
+        lv.m2 = Csr.from_coo(n, n_next, np.arange(n, dtype=it), lv.agg, np.full(n, gamma))
 
 
 def _eliminate(n, a, b, w, cnt=None):
@@ -914,7 +785,7 @@ def _eliminate(n, a, b, w, cnt=None):
     cand = (cnt >= 1) & (cnt <= 2)
     if n <= 2 or cand.sum() < ELIMINATE_MIN_FRACTION * n:
         return None
-    prio = _prio(n)
+    prio = node_priority(n)
     sel = cand.copy()
     both = cand[a] & cand[b]
     ea, eb = a[both], b[both]
@@ -922,7 +793,7 @@ def _eliminate(n, a, b, w, cnt=None):
     nsel = int(sel.sum())
     if nsel < ELIMINATE_MIN_FRACTION * n or nsel >= n - 1:
         return None
-    it = _itype(n)
+    it = index_dtype(n)
     keep = np.flatnonzero(~sel).astype(it)
     elim = np.flatnonzero(sel).astype(it)
     nk, nf = keep.size, elim.size
@@ -932,7 +803,7 @@ def _eliminate(n, a, b, w, cnt=None):
     fid[elim] = np.arange(nf, dtype=it)
     # incident edges of F nodes (an edge has at most one endpoint in F), by F node
     ia, ib = sel[a], sel[b]
-    inc = _Csr.from_coo(nf, nk, np.concatenate([fid[a[ia]], fid[b[ib]]]),
+    inc = Csr.from_coo(nf, nk, np.concatenate([fid[a[ia]], fid[b[ib]]]),
                         np.concatenate([newid[b[ia]], newid[a[ib]]]),
                         np.concatenate([w[ia], w[ib]]))
     start = inc.indptr[:-1]
@@ -972,7 +843,7 @@ def _merge_edges(n, a, b, w):
     ok = lo != hi
     if not ok.all():
         lo, hi, w = lo[ok], hi[ok], w[ok]
-    m = _Csr.from_coo(n, n, lo, hi, w, merge=True)
+    m = Csr.from_coo(n, n, lo, hi, w, merge=True)
     return m.rows(), m.indices, m.data
 
 
@@ -987,7 +858,7 @@ def _block_key(br, bc, shift=(0, 0)):
     cbr, cbc = (br + shift[0]) >> AGG_SHIFT, (bc + shift[1]) >> AGG_SHIFT
     width = int(cbc.max()) + 1 if cbc.size else 1
     height = int(cbr.max()) + 1 if cbr.size else 1
-    key = cbr.astype(_itype(height * width))
+    key = cbr.astype(index_dtype(height * width))
     key *= width
     key += cbc
     return key, cbr, cbc, height * width
@@ -1033,11 +904,11 @@ def _block_components(n, a, b, br, bc, shift=(0, 0)):
     intra = key[a] == key[b]
     del key
     ia, ib = a[intra], b[intra]
-    g = _Csr.from_coo(n, n, ia, ib, np.ones(ia.size)).scipy()
+    g = Csr.from_coo(n, n, ia, ib, np.ones(ia.size)).scipy()
     del ia, ib
     nc, agg = connected_components(g, directed=False)
     del g
-    agg = agg.astype(_itype(n), copy=False)
+    agg = agg.astype(index_dtype(n), copy=False)
     nbr_ = np.empty(nc, dtype=cbr.dtype)
     nbc_ = np.empty(nc, dtype=cbc.dtype)
     nbr_[agg] = cbr
@@ -1063,7 +934,7 @@ def _cell_blocks(n, br, bc):
     occ_n = occ[key]
     split = ((occ_n == 9) & (slot == 3)) | ((occ_n == 6) & (slot == 2))
     del occ_n
-    it = _itype(n)
+    it = index_dtype(n)
     agg = cid[key].astype(it)
     ns = int(split.sum())
     agg[split] = nmain + np.arange(ns, dtype=it)
@@ -1102,10 +973,10 @@ def _is_grid_graph(rows, cols, n_edges: int) -> bool:
     return int(pairs) == n_edges
 
 
-def _galerkin_rb(lv: _Smooth, nc: int) -> _Csr:
+def _galerkin_rb(lv: _Smooth, nc: int) -> Csr:
     """``W_br P_r`` of a red-black level: each black row's red neighbours, merged per aggregate."""
     wbr = lv.wbr
-    return _Csr.from_coo(lv.n - lv.nr, nc, wbr.rows(), lv.agg[:lv.nr][wbr.indices], wbr.data,
+    return Csr.from_coo(lv.n - lv.nr, nc, wbr.rows(), lv.agg[:lv.nr][wbr.indices], wbr.data,
                          merge=True)
 
 
@@ -1138,25 +1009,6 @@ def _direct_level(n, a, b, w, d=None) -> _Direct:
     return _Direct(n=n, lu=lu, L=L)
 
 
-def _hugepage_switch():
-    """numpy's switch for ``madvise(MADV_HUGEPAGE)`` on large arrays, or ``None``."""
-    try:
-        from numpy._core import multiarray
-    except ImportError:  # pragma: no cover - numpy < 2
-        from numpy.core import multiarray
-    get = getattr(multiarray, "_get_madvise_hugepage", None)
-    put = getattr(multiarray, "_set_madvise_hugepage", None)
-    return (get, put) if get is not None and put is not None else None
-
-
-_HUGEPAGES = _hugepage_switch()
-#: Ask for transparent huge pages while building the hierarchy.  The setup
-#: allocates and frees many large temporaries; where the kernel compacts memory
-#: on a huge-page fault (``defrag = madvise``, as on the 2-core test machine)
-#: that stalled a 2048² setup for about 1 s.  The solve keeps numpy's default.
-SETUP_HUGEPAGES = False
-
-
 def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
                     max_levels: int | None = None, eliminate: bool = True,
                     coarse_size: int = COARSE_SIZE, cycle: str = "K", sweeps: int = 1,
@@ -1167,23 +1019,16 @@ def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
     do; with ``coarse_sweeps`` set, the last one is relaxed rather than solved
     (the seed's schedule).  The graph must be connected.
     """
-    previous = None
-    if _HUGEPAGES is not None and not SETUP_HUGEPAGES:
-        previous = _HUGEPAGES[0]()
-        _HUGEPAGES[1](False)
-    try:
+    with setup_without_huge_pages():
         return _build(rows, cols, edges, max_levels=max_levels, eliminate=eliminate,
                       coarse_size=coarse_size, cycle=cycle, sweeps=sweeps,
                       coarse_sweeps=coarse_sweeps)
-    finally:
-        if previous is not None:
-            _HUGEPAGES[1](previous)
 
 
 def _build(rows, cols, edges, *, max_levels, eliminate, coarse_size, cycle, sweeps,
            coarse_sweeps) -> Hierarchy:
     n = int(rows.size)
-    it = _itype(n)
+    it = index_dtype(n)
     a = np.ascontiguousarray(edges[:, 0], dtype=it)
     b = np.ascontiguousarray(edges[:, 1], dtype=it)
     w = np.ones(a.size)
@@ -1265,7 +1110,7 @@ def _build(rows, cols, edges, *, max_levels, eliminate, coarse_size, cycle, swee
         diag = np.arange(n0, dtype=pa.dtype)
         deg = _degree_count(n0, pa, pb).astype(np.float64)
         m = pa.size
-        h.A0 = _Csr.from_coo(n0, n0, np.concatenate([pa, pb, diag]),
+        h.A0 = Csr.from_coo(n0, n0, np.concatenate([pa, pb, diag]),
                              np.concatenate([pb, pa, diag]),
                              np.concatenate([np.full(2 * m, -1.0), deg]))
     h.info = {
@@ -1341,10 +1186,10 @@ def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
     r = b - matvec(x) if x0 is not None else b.astype(np.float64, copy=True)
     if project:
         r -= r.sum() / n
-    nb = math.sqrt(_dot(b, b)) if norm is None else float(norm)
+    nb = math.sqrt(dot(b, b)) if norm is None else float(norm)
     if nb == 0.0:
         return x, 0, [0.0]
-    hist = [math.sqrt(_dot(r, r)) / nb]
+    hist = [math.sqrt(dot(r, r)) / nb]
     if hist[0] < tol:
         return x, 0, hist
     z = np.empty(n)
@@ -1361,7 +1206,7 @@ def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
             precond_ax(r, z, w)
         else:
             z[:] = precond(r)
-        beta = _dot(z, q) / pq_prev if pq_prev > 0.0 else 0.0
+        beta = dot(z, q) / pq_prev if pq_prev > 0.0 else 0.0
         if alpha_prev and (precond_ax is None or beta == 0.0):
             x += alpha_prev * p
             alpha_prev = 0.0
@@ -1385,13 +1230,13 @@ def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
                     xc = x[c]
                     xc += t
                     if floor is not None:
-                        xx += _dot(xc, xc)
+                        xx += dot(xc, xc)
                 pc *= -beta
                 pc += z[c]
                 qc *= -beta
                 qc += w[c]
-            pq += _dot(pc, qc)
-            pr += _dot(pc, r[c])
+            pq += dot(pc, qc)
+            pr += dot(pc, r[c])
             sq += float(qc.sum())
         alpha_prev = 0.0
         if not pq > 0.0:
@@ -1407,7 +1252,7 @@ def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
             rc -= t
             if shift:
                 rc += shift
-            rr += _dot(rc, rc)
+            rr += dot(rc, rc)
         alpha_prev = alpha
         hist.append(math.sqrt(max(rr, 0.0)) / nb)
         if callback is not None:

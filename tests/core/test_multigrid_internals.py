@@ -19,6 +19,7 @@ from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual
 from fluidplan.core.solvers._kernels import index_dtype
+from fluidplan.core.solvers.krylov import fcg, fused_fcg
 
 FAMILIES = sorted(gallery.FAMILIES)
 
@@ -215,7 +216,7 @@ def test_coarse_blocks_line_up_with_a_mazes_walls(pad):
     assert h.info["kinds"][:2] == ["smooth", "smooth"]
     assert h.info["sizes"][2] == cells
     f = rhs(g.n)
-    y, it, _ = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=40)
+    y, it, _ = fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=40)
     assert relative_residual(g.edges, f, h.from_fine(y)) < 1e-9
     assert it <= 20
 
@@ -275,48 +276,9 @@ def test_damaged_grid_graphs_take_the_graph_search():
     e = np.concatenate([e, dropped[lab[dropped[:, 0]] != lab[dropped[:, 1]]]])
     h = mg.build_hierarchy(g.rows, g.cols, e)
     f = rhs(g.n)
-    x, its, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100,
-                          precond_ax=h.apply_ax)
+    x, its, hist = fused_fcg(h.matvec, h.to_fine(f), h.apply_ax, tol=1e-10, maxiter=100)
     assert relative_residual(e, f, h.from_fine(x)) < 1e-9
     assert its < 40
-
-
-# -- flexible CG ---------------------------------------------------------------------------
-
-@pytest.mark.parametrize("family", ["forest", "maze3", "maze1"])
-def test_fcg_with_and_without_the_fused_product_agree(family):
-    g = graph(family)
-    h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    b = h.to_fine(rhs(g.n))
-    x1, it1, h1 = mg.fcg(h.matvec, b, h.apply, tol=1e-10, maxiter=100)
-    x2, it2, h2 = mg.fcg(h.matvec, b, h.apply, tol=1e-10, maxiter=100, precond_ax=h.apply_ax)
-    assert abs(it1 - it2) <= 1
-    r2 = b - h.matvec(x2)
-    assert np.linalg.norm(r2) / np.linalg.norm(b) < 1e-9
-    scale = np.abs(x1 - x1.mean()).max()
-    np.testing.assert_allclose(x2 - x2.mean(), x1 - x1.mean(), atol=1e-7 * scale)
-
-
-def test_fcg_keeps_the_residual_mean_free_and_restarts():
-    g = graph("caves")
-    h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    b = h.to_fine(rhs(g.n))
-    x, it, hist = mg.fcg(h.matvec, b, h.apply, tol=1e-4, maxiter=50, precond_ax=h.apply_ax)
-    r = b - h.matvec(x)
-    assert abs(r.mean()) < 1e-12
-    x2, it2, hist2 = mg.fcg(h.matvec, b, h.apply, tol=1e-11, maxiter=50, x0=x,
-                            precond_ax=h.apply_ax)
-    assert hist2[0] == pytest.approx(hist[-1], rel=0.5)
-    assert np.linalg.norm(b - h.matvec(x2)) / np.linalg.norm(b) < 1e-10
-
-
-def test_exact_preconditioner_converges_in_one_step():
-    g = graph("rooms", 24)
-    L = laplacian_matrix(g).tocsr().toarray()
-    pinv = np.linalg.pinv(L)
-    b = rhs(g.n)
-    x, it, hist = mg.fcg(lambda v: L @ v, b, lambda r: pinv @ r, tol=1e-10, maxiter=5)
-    assert it == 1
 
 
 # -- the other schedules and the fallback kernels --------------------------------------------
@@ -346,8 +308,7 @@ def test_w_cycles_and_v_cycles_converge():
     f = rhs(g.n)
     for cycle in ("V", "W"):
         h = mg.build_hierarchy(g.rows, g.cols, g.edges, cycle=cycle)
-        x, it, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=200,
-                             precond_ax=h.apply_ax)
+        x, it, hist = fused_fcg(h.matvec, h.to_fine(f), h.apply_ax, tol=1e-10, maxiter=200)
         assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
 
 
@@ -389,9 +350,8 @@ def test_reduced_and_full_iterations_agree(family):
     f = rhs(g.n)
     b = h.to_fine(f)
     nb = np.linalg.norm(b)
-    x1, it1, _ = mg.fcg(h.matvec, b, h.apply, tol=1e-10, maxiter=100, precond_ax=h.apply_ax)
-    y, it2, _ = mg.fcg(red.matvec, red.rhs(b), red.apply, tol=1e-10, maxiter=100,
-                       precond_ax=red.apply_ax, norm=nb)
+    x1, it1, _ = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-10, maxiter=100)
+    y, it2, _ = fused_fcg(red.matvec, red.rhs(b), red.apply_ax, tol=1e-10, maxiter=100, norm=nb)
     assert abs(it1 - it2) <= 2
     x2 = h.from_fine(red.expand(y, b))
     assert relative_residual(g.edges, f, x2) < 1e-9

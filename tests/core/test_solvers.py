@@ -14,6 +14,7 @@ from fluidplan.core.potential import solve_potential
 from fluidplan.core.problem import Endpoint, Problem, Robot, SolverOptions
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual, solve_system
+from fluidplan.core.solvers.krylov import fcg
 from fluidplan.errors import ConvergenceError, ModelError
 from tests.helpers import largest_component, stencil_laplacian, stencil_laplacian_fast
 
@@ -173,7 +174,7 @@ def test_multigrid_convergence_rate(family):
     f = np.full(n, 1.0 / n)
     f[n // 2] -= 1.0
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    x, it, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100)
+    x, it, hist = fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100)
     rate = (hist[-1] / hist[0]) ** (1.0 / max(it, 1))
     assert rate < 0.5, f"{family}: rate {rate:.3f} over {it} iterations"
     assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9

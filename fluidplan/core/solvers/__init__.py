@@ -27,6 +27,7 @@ from ..laplacian import edge_laplacian
 from ..problem import SolverOptions
 from . import multigrid as _mg
 from ._kernels import dot
+from .krylov import fused_fcg
 from .residual import StallDetector, relative_residual, residual_and_floor, residual_floor
 from .sor import optimal_omega, sor
 
@@ -93,10 +94,10 @@ def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     # one product less per step); its residual is the full residual (the red one is zero)
     red = h.reduced()
     if red is not None:
-        system = (red.matvec, red.rhs(rhs), red.apply, red.apply_ax)
+        system = (red.matvec, red.rhs(rhs), red.apply_ax)
     else:
-        system = (h.matvec, rhs, h.apply, h.apply_ax)
-    matvec, b, apply, apply_ax = system
+        system = (h.matvec, rhs, h.apply_ax)
+    matvec, b, apply_ax = system
     y = None
     x = None
     total = 0
@@ -104,8 +105,8 @@ def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     # (measured); restart from the true residual until the truth agrees
     inner_tol = tol * 0.8
     for _ in range(4):
-        y, it, hist = _mg.fcg(matvec, b, apply, tol=inner_tol, maxiter=maxiter - total, x0=y,
-                              callback=callback, precond_ax=apply_ax, floor=floor, norm=nf)
+        y, it, hist = fused_fcg(matvec, b, apply_ax, tol=inner_tol, maxiter=maxiter - total,
+                                x0=y, callback=callback, floor=floor, norm=nf)
         total += it
         x = red.expand(y, rhs) if red is not None else y
         # the true residual with the hierarchy's own (fused) operator, which rounds

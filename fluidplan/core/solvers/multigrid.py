@@ -26,7 +26,7 @@ hierarchy here is built from the free-cell graph itself:
 * **Cycles.**  ``V`` as in the seed; ``K`` (Notay's K-cycle: two steps of
   flexible CG on each coarse level that coarsens fast enough) as the robust
   default.  The hierarchy is a preconditioner for flexible CG
-  (:func:`fcg`), or runs as plain cycles for Table I.
+  (:func:`.krylov.fused_fcg`), or runs as plain cycles for Table I.
 
 How the default cycle is made cheap.  With numpy/scipy only, every cost is
 memory traffic or a Python-level call, so both are counted:
@@ -71,7 +71,6 @@ cells.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,7 +81,7 @@ from scipy.sparse.linalg import splu
 from ..laplacian import edge_laplacian
 from ._kernels import Csr, dot, index_dtype, node_priority, setup_without_huge_pages
 
-__all__ = ["Hierarchy", "build_hierarchy", "fcg"]
+__all__ = ["Hierarchy", "build_hierarchy"]
 
 #: A level is solved directly once it has at most this many nodes.
 COARSE_SIZE = 600
@@ -1157,111 +1156,3 @@ def _apply_renumbering(levels, holder: dict) -> None:
         lv.nbr = inv[lv.nbr]
         own = np.concatenate([order, np.arange(lv.n_next, lv.n, dtype=order.dtype)])
         _renumber_next(lv.prev, own, holder)
-
-
-#: Vector chunk of the fused FCG updates: a few such vectors fit in a core's L2 cache.
-FCG_CHUNK = 32768
-
-
-def fcg(matvec, b: np.ndarray, precond, *, tol: float, maxiter: int, x0=None,
-        callback=None, project: bool = True, precond_ax=None, floor: float | None = None,
-        norm: float | None = None):
-    """Flexible CG (Notay's FCG(1)) for a consistent singular SPD system.
-
-    ``project`` keeps the residual free of the null space (the constants):
-    round-off must not push it there.  ``precond_ax(r, z, w)``, if given,
-    writes ``z = B r`` and ``w = A z`` in one go (:meth:`Hierarchy.apply_ax`),
-    replacing ``precond`` and the product ``A p``, which then follows the
-    recurrence of ``p``.  The vector updates of one step run chunk by chunk so
-    that each chunk is read from memory once (``p``, ``q`` and their inner
-    products; then ``x``, ``r`` and ``|r|``).  ``floor``, if given, also stops
-    the iteration once the relative residual is below ``floor |x| / |b|``:
-    with ``floor`` a fraction of ``eps (|L| |x|) / |x|`` that is where float64
-    stops resolving ``L x`` and more steps only move rounding noise.  ``norm``
-    replaces ``|b|`` as the scale of the relative residual.
-    Returns ``(x, iterations, relative residual history)``.
-    """
-    n = b.size
-    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
-    r = b - matvec(x) if x0 is not None else b.astype(np.float64, copy=True)
-    if project:
-        r -= r.sum() / n
-    nb = math.sqrt(dot(b, b)) if norm is None else float(norm)
-    if nb == 0.0:
-        return x, 0, [0.0]
-    hist = [math.sqrt(dot(r, r)) / nb]
-    if hist[0] < tol:
-        return x, 0, hist
-    z = np.empty(n)
-    w = np.empty(n)
-    p = np.empty(n)
-    q = np.empty(n)
-    tmp = np.empty(min(n, FCG_CHUNK))
-    chunks = [slice(i, min(i + FCG_CHUNK, n)) for i in range(0, n, FCG_CHUNK)]
-    pq_prev = 0.0
-    alpha_prev = 0.0    # x += alpha_prev p is folded into the next pass over p
-    it = 0
-    for it in range(1, maxiter + 1):
-        if precond_ax is not None:
-            precond_ax(r, z, w)
-        else:
-            z[:] = precond(r)
-        beta = dot(z, q) / pq_prev if pq_prev > 0.0 else 0.0
-        if alpha_prev and (precond_ax is None or beta == 0.0):
-            x += alpha_prev * p
-            alpha_prev = 0.0
-        if precond_ax is None:
-            if beta == 0.0:
-                p[:] = z
-            else:
-                p *= -beta
-                p += z
-            q = matvec(p)
-        elif beta == 0.0:
-            p, z = z, p
-            q, w = w, q
-        pq = pr = sq = xx = 0.0
-        for c in chunks:
-            pc, qc = p[c], q[c]
-            if precond_ax is not None and beta != 0.0:
-                if alpha_prev:
-                    t = tmp[:c.stop - c.start]
-                    np.multiply(pc, alpha_prev, out=t)
-                    xc = x[c]
-                    xc += t
-                    if floor is not None:
-                        xx += dot(xc, xc)
-                pc *= -beta
-                pc += z[c]
-                qc *= -beta
-                qc += w[c]
-            pq += dot(pc, qc)
-            pr += dot(pc, r[c])
-            sq += float(qc.sum())
-        alpha_prev = 0.0
-        if not pq > 0.0:
-            break
-        alpha = pr / pq
-        # r -= alpha (q - mean q): the projection of the update keeps r mean-free
-        shift = alpha * sq / n if project else 0.0
-        rr = 0.0
-        for c in chunks:
-            t = tmp[:c.stop - c.start]
-            rc = r[c]
-            np.multiply(q[c], alpha, out=t)
-            rc -= t
-            if shift:
-                rc += shift
-            rr += dot(rc, rc)
-        alpha_prev = alpha
-        hist.append(math.sqrt(max(rr, 0.0)) / nb)
-        if callback is not None:
-            callback(it, hist[-1])
-        if hist[-1] < tol:
-            break
-        if floor is not None and xx > 0.0 and hist[-1] < floor * math.sqrt(xx) / nb:
-            break
-        pq_prev = pq
-    if alpha_prev:
-        x += alpha_prev * p
-    return x, it, hist

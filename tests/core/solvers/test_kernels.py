@@ -11,6 +11,7 @@ from fluidplan.core.laplacian import grid_graph
 from fluidplan.core.solvers import _kernels, relative_residual
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers._kernels import Csr, index_dtype
+from fluidplan.core.solvers.krylov import fused_fcg
 
 
 def test_the_private_kernels_loaded():
@@ -53,8 +54,7 @@ def test_without_scipys_private_kernels(monkeypatch):
     f = np.full(g.n, 1.0 / g.n)
     f[g.n // 2] -= 1.0
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    x, it, hist = mg.fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100,
-                         precond_ax=h.apply_ax)
+    x, it, hist = fused_fcg(h.matvec, h.to_fine(f), h.apply_ax, tol=1e-10, maxiter=100)
     assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
 
 

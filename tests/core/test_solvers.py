@@ -16,20 +16,10 @@ from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers import relative_residual, solve_system
 from fluidplan.core.solvers.krylov import fcg
 from fluidplan.errors import ConvergenceError, ModelError
+from tests.core.solvers.common import middle_free_cell, problem
 from tests.helpers import largest_component, stencil_laplacian, stencil_laplacian_fast
 
 SOLVERS = ["direct", "multigrid", "sor", "mam"]
-
-
-def problem(free, goal_rc, **kw) -> Problem:
-    grid = OccupancyGrid.from_free(free)
-    r, c = goal_rc
-    return Problem(grid=grid, frame=Frame.for_grid(grid), sinks=(Endpoint(c, r, -1.0),), **kw)
-
-
-def middle_free_cell(free):
-    cells = np.argwhere(free)
-    return tuple(int(v) for v in cells[len(cells) // 2])
 
 
 # -- hand-computed -------------------------------------------------------------------
@@ -174,10 +164,10 @@ def test_multigrid_convergence_rate(family):
     f = np.full(n, 1.0 / n)
     f[n // 2] -= 1.0
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    x, it, hist = fcg(h.matvec, h.to_fine(f), h.apply, tol=1e-10, maxiter=100)
+    x, it, hist = fcg(h.matvec, h.to_internal_order(f), h.apply, tol=1e-10, maxiter=100)
     rate = (hist[-1] / hist[0]) ** (1.0 / max(it, 1))
     assert rate < 0.5, f"{family}: rate {rate:.3f} over {it} iterations"
-    assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
+    assert relative_residual(g.edges, f, h.to_caller_order(x)) < 1e-9
 
 
 def test_direct_agrees_on_a_maze_with_1_wide_corridors():
@@ -303,6 +293,17 @@ def test_mam_sweeps_are_gauss_seidel(reverse):
         got = x.copy()
         lv.sweep(b, got, reverse=reverse)
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12, err_msg=f"grid {k}")
+
+
+def test_sor_runs_on_its_own():
+    from fluidplan.core.solvers.sor import sor
+
+    g = grid_graph(gallery.forest(64, 64, seed=3))
+    f = np.full(g.n, 1.0 / g.n)
+    f[g.n // 2] -= 1.0
+    xs, its, res, _ = sor(g.rows, g.cols, g.edges, f, omega=1.9, tol=1e-8, maxiter=20000,
+                          residual=lambda v: relative_residual(g.edges, f, v))
+    assert res < 1e-8
 
 
 @pytest.mark.parametrize("method", ["mam", "sor"])

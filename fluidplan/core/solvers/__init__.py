@@ -26,8 +26,6 @@ from ...errors import ConvergenceError
 from ..laplacian import edge_laplacian
 from ..problem import SolverOptions
 from . import multigrid as _mg
-from ._kernels import dot
-from .krylov import fused_fcg
 from .residual import StallDetector, relative_residual, residual_and_floor, residual_floor
 from .sor import optimal_omega, sor
 
@@ -82,54 +80,8 @@ def _direct(edges, f):
 
 def _multigrid(rows, cols, edges, f, tol, maxiter, callback):
     h = _mg.build_hierarchy(rows, cols, edges)
-    rhs = h.to_fine(f)
-    nf = math.sqrt(dot(rhs, rhs)) or 1.0
-    eps = float(np.finfo(np.float64).eps)
-    dmax = h.max_degree()
-    # |L x| <= 2 dmax |x|: the rounding floor is at most eps 2 dmax |x| / |f| (+ eps); FCG
-    # may stop at 0.4 of that bound, where the true residual is rounding noise (measured on
-    # serpentines and mazes: the recurrence runs on, the true residual has stalled)
-    floor = 0.4 * eps * 2.0 * dmax if dmax else None
-    # on a red-black fine level FCG runs on the black Schur complement (half the vectors,
-    # one product less per step); its residual is the full residual (the red one is zero)
-    red = h.reduced()
-    if red is not None:
-        system = (red.matvec, red.rhs(rhs), red.apply_ax)
-    else:
-        system = (h.matvec, rhs, h.apply_ax)
-    matvec, b, apply_ax = system
-    y = None
-    x = None
-    total = 0
-    # the FCG recurrence matches the true residual to two digits down to the rounding floor
-    # (measured); restart from the true residual until the truth agrees
-    inner_tol = tol * 0.8
-    for _ in range(4):
-        y, it, hist = fused_fcg(matvec, b, apply_ax, tol=inner_tol, maxiter=maxiter - total,
-                                x0=y, callback=callback, floor=floor, norm=nf)
-        total += it
-        x = red.expand(y, rhs) if red is not None else y
-        # the true residual with the hierarchy's own (fused) operator, which rounds
-        # differently from relative_residual by at most a few times the rounding floor
-        # (bounded here by eps (2 dmax |x| + |f|) / |f|): a clear pass needs no more,
-        # anything closer is decided exactly as solve_system will decide it
-        r = rhs - h.matvec(x)
-        res = math.sqrt(dot(r, r)) / nf
-        del r
-        if dmax is not None:
-            bound = eps * (2.0 * dmax * math.sqrt(dot(x, x)) + nf) / nf
-            if res + 4.0 * bound < 0.9 * tol:
-                break
-        xu = h.from_fine(x)
-        res = relative_residual(edges, f, xu)
-        if res < tol or total >= maxiter:
-            break
-        floor_exact = residual_floor(edges, f, xu)
-        if res <= floor_exact:
-            break
-        inner_tol = max(min(inner_tol, res) * 0.1, 1e-16)
-        floor = None if floor is None else floor * 0.25
-    return h.from_fine(x), total, h.info
+    x, total = h.solve(f, tol=tol, maxiter=maxiter, callback=callback)
+    return x, total, h.info
 
 
 def _mam(rows, cols, edges, f, *, levels, sweeps, tol, maxiter, stop, mu, callback):

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .multigrid import _smooth_level
+from .multigrid.levels import smoothing_level
 
 __all__ = ["optimal_omega", "sor"]
 
@@ -35,7 +35,7 @@ def sor(rows, cols, edges, f, *, omega: float, tol: float, maxiter: int,
     n = int(rows.size)
     a = edges[:, 0].astype(np.int64)
     b = edges[:, 1].astype(np.int64)
-    lv, order, inv, _, _ = _smooth_level(n, a, b, np.ones(a.size), rows.astype(np.int64),
+    lv, order, inv, _, _ = smoothing_level(n, a, b, np.ones(a.size), rows.astype(np.int64),
                                          cols.astype(np.int64))
     rhs = f[order]
     x = np.zeros(n)

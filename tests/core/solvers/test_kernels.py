@@ -11,7 +11,6 @@ from fluidplan.core.laplacian import grid_graph
 from fluidplan.core.solvers import _kernels, relative_residual
 from fluidplan.core.solvers import multigrid as mg
 from fluidplan.core.solvers._kernels import Csr, index_dtype
-from fluidplan.core.solvers.krylov import fused_fcg
 
 
 def test_the_private_kernels_loaded():
@@ -54,8 +53,8 @@ def test_without_scipys_private_kernels(monkeypatch):
     f = np.full(g.n, 1.0 / g.n)
     f[g.n // 2] -= 1.0
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    x, it, hist = fused_fcg(h.matvec, h.to_fine(f), h.apply_ax, tol=1e-10, maxiter=100)
-    assert relative_residual(g.edges, f, h.from_fine(x)) < 1e-9
+    x, it = h.solve(f, tol=1e-10, maxiter=100)
+    assert relative_residual(g.edges, f, x) < 1e-10
 
 
 def test_setup_restores_numpys_huge_page_setting():

@@ -25,9 +25,9 @@ def rhs(n):
 def test_fcg_with_and_without_the_fused_product_agree(family):
     g = graph(family)
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    b = h.to_fine(rhs(g.n))
+    b = h.to_internal_order(rhs(g.n))
     x1, it1, h1 = fcg(h.matvec, b, h.apply, tol=1e-10, maxiter=100)
-    x2, it2, h2 = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-10, maxiter=100)
+    x2, it2, h2 = fused_fcg(h.matvec, b, h.apply_with_product, tol=1e-10, maxiter=100)
     assert abs(it1 - it2) <= 1
     r2 = b - h.matvec(x2)
     assert np.linalg.norm(r2) / np.linalg.norm(b) < 1e-9
@@ -60,11 +60,11 @@ def test_the_two_versions_are_one_recurrence():
 def test_fcg_keeps_the_residual_mean_free_and_restarts():
     g = graph("caves")
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    b = h.to_fine(rhs(g.n))
-    x, it, hist = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-4, maxiter=50)
+    b = h.to_internal_order(rhs(g.n))
+    x, it, hist = fused_fcg(h.matvec, b, h.apply_with_product, tol=1e-4, maxiter=50)
     r = b - h.matvec(x)
     assert abs(r.mean()) < 1e-12
-    x2, it2, hist2 = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-11, maxiter=50, x0=x)
+    x2, it2, hist2 = fused_fcg(h.matvec, b, h.apply_with_product, tol=1e-11, maxiter=50, x0=x)
     assert hist2[0] == pytest.approx(hist[-1], rel=0.5)
     assert np.linalg.norm(b - h.matvec(x2)) / np.linalg.norm(b) < 1e-10
 
@@ -73,9 +73,9 @@ def test_the_floor_stops_where_float64_stops_resolving():
     """With ``floor`` the fused version ends once ``res < floor |x| / |b|``, not later."""
     g = graph("rooms")
     h = mg.build_hierarchy(g.rows, g.cols, g.edges)
-    b = h.to_fine(rhs(g.n))
-    _, it_plain, hist = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-30, maxiter=40)
-    x, it, hist_f = fused_fcg(h.matvec, b, h.apply_ax, tol=1e-30, maxiter=40, floor=1e-12)
+    b = h.to_internal_order(rhs(g.n))
+    _, it_plain, hist = fused_fcg(h.matvec, b, h.apply_with_product, tol=1e-30, maxiter=40)
+    x, it, hist_f = fused_fcg(h.matvec, b, h.apply_with_product, tol=1e-30, maxiter=40, floor=1e-12)
     assert it < it_plain
     np.testing.assert_array_equal(hist_f, hist[:it + 1])     # the same steps, fewer of them
     nb = np.linalg.norm(b)

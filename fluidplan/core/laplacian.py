@@ -38,10 +38,6 @@ class GridGraph:
     def n(self) -> int:
         return int(self.rows.size)
 
-    def degree(self) -> np.ndarray:
-        return (np.bincount(self.edges[:, 0], minlength=self.n)
-                + np.bincount(self.edges[:, 1], minlength=self.n)).astype(np.float64)
-
     def scatter(self, values: np.ndarray, fill: float = np.nan) -> np.ndarray:
         """Node values -> an ``H x W`` array, ``fill`` elsewhere."""
         out = np.full(self.mask.shape, fill, dtype=np.float64)

@@ -174,8 +174,7 @@ def solve_potential(problem: Problem, *, solver: SolverOptions | None = None,
         fr = g.gather(f)
         strongest = min(sinks, key=lambda s: s.rate).cell
         x, info = solve_system(g.rows, g.cols, g.edges, fr, opts, grid_shape=grid.shape,
-                               callback=callback)
-        x -= x[g.index[strongest]]
+                               pin=int(g.index[strongest]), callback=callback)
         phi[g.rows, g.cols] = x
         infos.append(info)
     total = time.perf_counter() - t0

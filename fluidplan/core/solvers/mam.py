@@ -16,23 +16,23 @@ grid the coarse grids must respect walls (DESIGN-NOTES §2), so:
   sweep is one sparse triangular solve ``(D + L) x' = b - U x`` (SuperLU on
   the triangle itself, so no fill and no colouring);
 * Ω8h is solved exactly.  The seed relaxes its coarser grids "1 to 4 times
-  depending on the convergence rate"; relaxing Ω8h only makes the cycle's
-  rate depend on M (measured on the Figure 1 room: 0.19, 0.58, 0.80 per cycle
-  at M = 64, 128, 256), while the exact solve gives 0.10 at every M
-  (``exact_coarse=False`` restores the relaxation).
+  depending on the convergence rate"; relaxing Ω8h makes the cycle's rate grow
+  with M, while the exact solve keeps it fixed (``exact_coarse=False``
+  restores the relaxation; the rates: docs/multigrid.md).
 
-Used as a plain iteration with the seed's stopping test (Eq. 26-27); the
-product's default solver is the K-cycle of :mod:`.multigrid`.
+Used as a plain iteration with the seed's stopping test (Eq. 26-27)
+(:func:`solve`); the product's default solver is the K-cycle of :mod:`.multigrid`.
 
-Cost.  Table I's grids are small (3,072 free cells at M = 64), so a call's
-fixed cost counts as much as its arithmetic: a coarse sweep is two compiled
-calls, products go straight to scipy's ``csr_matvec`` (``y += A x``), and no
-coarse grid is coloured (first-fit colouring of the dense smoothed-aggregation
-stencils took 2-4 ms per grid and gave 9-23 colours, i.e. as many calls per sweep).
+Cost.  Table I's grids are small, so a call's fixed cost counts as much as its
+arithmetic: a coarse sweep is two compiled calls, products go straight to
+scipy's ``csr_matvec`` (``y += A x``), and no coarse grid is coloured (the
+dense smoothed-aggregation stencils need many colours, i.e. as many calls per
+sweep).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,9 +41,20 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from ..laplacian import edge_laplacian
+from ..problem import SolverOptions
 from ._kernels import Csr, entry_rows
+from .interface import RegionGraph, SolveResult
+from .residual import StallDetector
 
-__all__ = ["MAMHierarchy", "build_mam"]
+__all__ = ["MAMHierarchy", "build_mam", "solve", "MAX_ITER", "MU", "LEVELS", "SWEEPS"]
+
+#: Cycles allowed when ``options.max_iter`` is not set.
+MAX_ITER = 2000
+#: The seed's update threshold when ``options.mu`` is not set.
+MU = 1e-3
+#: The seed's four grids (``options.levels`` overrides) and three sweeps on each.
+LEVELS = 4
+SWEEPS = 3
 
 OMEGA_P = 2.0 / 3.0   # damping of the Jacobi step that smooths the interpolation
 
@@ -153,11 +164,20 @@ def _smoothed(a: sp.csr_matrix, pt: sp.csr_matrix) -> sp.csr_matrix:
 
 @dataclass(eq=False)
 class MAMHierarchy:
+    """The seed's grids, finest first, and the exact solve of the coarsest."""
+
     levels: list
     perm: np.ndarray              # fine level: the original node of each level-order node
     a: sp.csr_matrix              # the fine operator, original order
     sweeps: int = 3
     coarse_lu: object = None      # exact solve of Ω8h (node 0 pinned), or None to relax it
+
+    @property
+    def info(self) -> dict:
+        """The grids, as ``potential.npz``'s meta reports them."""
+        return {"levels": len(self.levels), "sizes": [lv.n for lv in self.levels],
+                "kinds": ["smoothed-aggregation"] * (len(self.levels) - 1)
+                + ["direct" if self.coarse_lu is not None else "relaxed"]}
 
     def cycle(self, b: np.ndarray, x: np.ndarray) -> np.ndarray:
         """One V-cycle h -> 2h -> 4h -> 8h -> 4h -> 2h -> h from ``x`` (returns the new x)."""
@@ -183,8 +203,8 @@ class MAMHierarchy:
             lv.sweep(b, x, reverse=True)
 
 
-def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: int = 4,
-              sweeps: int = 3, exact_coarse: bool = True) -> MAMHierarchy:
+def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: int = LEVELS,
+              sweeps: int = SWEEPS, exact_coarse: bool = True) -> MAMHierarchy:
     """The seed's multigrid on the 4-connected free-cell graph ``(rows, cols, edges)``."""
     n = int(rows.size)
     a = edge_laplacian(n, edges[:, 0], edges[:, 1])
@@ -211,3 +231,39 @@ def build_mam(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *, levels: 
     if exact:
         lu = splu(mats[-1][1:, 1:].tocsc())
     return MAMHierarchy(levels=out, perm=order, a=mats[0], sweeps=sweeps, coarse_lu=lu)
+
+
+def solve(graph: RegionGraph, f: np.ndarray, options: SolverOptions, *,
+          callback=None) -> SolveResult:
+    """The seed's MAM as a plain iteration: V-cycles from ``φ = 0``.
+
+    With ``options.stop == "update"`` it stops once ``||φ^{k+1} - φ^k|| < µ``
+    (Eq. 26-27); otherwise on the relative residual (taken with the fine
+    matrix), or once that has stalled at float64's floor.
+    """
+    h = build_mam(graph.rows, graph.cols, graph.edges, levels=options.levels or LEVELS,
+                  sweeps=SWEEPS)
+    a = h.a
+    by_update = options.stop == "update"
+    mu = options.mu or MU
+    nf = max(float(np.linalg.norm(f)), 1e-300)
+    x = np.zeros_like(f)
+    upd = math.inf
+    it = 0
+    stalled = StallDetector(graph.edges, f)
+    for it in range(1, (options.max_iter or MAX_ITER) + 1):
+        old = x.copy()
+        x = h.cycle(f, x)
+        x -= x.mean()        # the constant is free; keep the iteration from drifting
+        if by_update:
+            upd = float(np.linalg.norm(x - old))      # Eq. (26)
+            if upd < mu:                              # Eq. (27)
+                break
+        else:
+            res = float(np.linalg.norm(f - a @ x)) / nf
+            if callback is not None:
+                callback(it, res)
+            if res < options.tol or stalled(res, x):
+                break
+    return SolveResult(x=x, iterations=it, update_norm=upd if by_update else None,
+                       levels=h.info)

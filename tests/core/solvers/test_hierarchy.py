@@ -16,7 +16,7 @@ import scipy.sparse.linalg as spla
 from fluidplan import gallery
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import relative_residual
-from fluidplan.core.solvers.krylov import fused_fcg
+from fluidplan.core.solvers.krylov import fcg, fused_fcg
 from fluidplan.core.solvers.multigrid import build_hierarchy
 from fluidplan.core.solvers.multigrid.build import GAMMA
 from fluidplan.core.solvers.multigrid.hierarchy import KCYCLE_T
@@ -196,6 +196,17 @@ def test_w_cycles_and_v_cycles_converge(cycle):
 
 
 # -- Hierarchy.solve (pyamg's style: rates and an independent reference) -------------------
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_one_cycle_preconditions_textbook_fcg_at_a_fixed_rate(family):
+    g = graph(family, 256, seed=7)
+    f = rhs(g.n)
+    h = build_hierarchy(g.rows, g.cols, g.edges)
+    x, it, hist = fcg(h.matvec, h.to_internal_order(f), h.apply, tol=1e-10, maxiter=100)
+    rate = (hist[-1] / hist[0]) ** (1.0 / max(it, 1))
+    assert rate < 0.5, f"{family}: rate {rate:.3f} over {it} iterations"
+    assert relative_residual(g.edges, f, h.to_caller_order(x)) < 1e-9
+
 
 @pytest.mark.parametrize("family", FAMILIES)
 def test_solve_convergence_rate(family):

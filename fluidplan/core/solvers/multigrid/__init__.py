@@ -9,13 +9,30 @@ Gauss-Seidel (:mod:`.levels`), V- or K-cycles fused into a few sparse
 products (:mod:`.hierarchy`), as a preconditioner of flexible CG.  The design
 and the measurements behind it are in docs/multigrid.md.
 
-``build_hierarchy(rows, cols, edges)`` is the setup (:mod:`.build`);
-``Hierarchy.solve(b, tol=..., maxiter=...)`` the solve.
+``build_hierarchy(rows, cols, edges)`` is the setup (:mod:`.build`),
+``Hierarchy.solve(b, tol=..., maxiter=...)`` the solve, and :func:`solve` the
+two behind the solvers' common interface.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
+from ...problem import SolverOptions
+from ..interface import RegionGraph, SolveResult
 from .build import build_hierarchy
 from .hierarchy import Hierarchy
 
-__all__ = ["build_hierarchy", "Hierarchy"]
+__all__ = ["build_hierarchy", "Hierarchy", "solve", "MAX_ITER"]
+
+#: Flexible CG steps allowed when ``options.max_iter`` is not set.
+MAX_ITER = 300
+
+
+def solve(graph: RegionGraph, f: np.ndarray, options: SolverOptions, *,
+          callback=None) -> SolveResult:
+    """Flexible CG preconditioned by the K-cycle of a hierarchy built for ``graph``."""
+    h = build_hierarchy(graph.rows, graph.cols, graph.edges)
+    x, iterations = h.solve(f, tol=options.tol, maxiter=options.max_iter or MAX_ITER,
+                            callback=callback)
+    return SolveResult(x=x, iterations=iterations, levels=h.info)

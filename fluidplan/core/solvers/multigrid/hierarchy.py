@@ -471,12 +471,6 @@ class BlackSchurComplement:
         lv.wbr.addmul(xr, t)
         w -= t
 
-    def apply(self, r: np.ndarray) -> np.ndarray:
-        z = np.empty(self.nb)
-        w = np.empty(self.nb)
-        self.apply_with_product(r, z, w)
-        return z
-
     def expand(self, xb: np.ndarray, b: np.ndarray) -> np.ndarray:
         """The fine-level vector: ``x_b`` and its exact red part."""
         lv, nr = self.lv, self.nr

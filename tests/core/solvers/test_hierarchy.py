@@ -17,7 +17,7 @@ from fluidplan import gallery
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
 from fluidplan.core.solvers import relative_residual
 from fluidplan.core.solvers.krylov import fcg, fused_fcg
-from fluidplan.core.solvers.multigrid import build_hierarchy
+from fluidplan.core.solvers.multigrid import SEED_SCHEDULE, Schedule, build_hierarchy
 from fluidplan.core.solvers.multigrid.build import GAMMA
 from fluidplan.core.solvers.multigrid.hierarchy import KCYCLE_T
 from fluidplan.core.solvers.multigrid.levels import SmoothingLevel
@@ -109,7 +109,7 @@ def test_the_general_path_runs_the_same_cycle_without_fusion(family):
     prolongation's over-correction taken out (a property of the fused path only), the
     fused and the general code give the same cycle."""
     g = graph(family)
-    h = build_hierarchy(g.rows, g.cols, g.edges, cycle="V", coarse_size=20)
+    h = build_hierarchy(g.rows, g.cols, g.edges, Schedule(cycle="V", coarse_size=20))
     assert h.fused
     b = h.to_internal_order(rhs(g.n))
     x_general = h.general_cycle(0, b)
@@ -174,8 +174,7 @@ def test_reduced_and_full_iterations_agree(family):
 def test_seed_schedule_still_runs():
     g = graph("forest", 64)
     f = rhs(g.n)
-    h = build_hierarchy(g.rows, g.cols, g.edges, max_levels=4, eliminate=False, cycle="V",
-                        sweeps=3, coarse_sweeps=3)
+    h = build_hierarchy(g.rows, g.cols, g.edges, SEED_SCHEDULE)
     assert h.info["grids"] == 4 and not h.fused
     b = h.to_internal_order(f)
     x = np.zeros(g.n)
@@ -186,11 +185,20 @@ def test_seed_schedule_still_runs():
     assert np.linalg.norm(b - h.matvec(x)) / np.linalg.norm(b) < 1e-3
 
 
+def test_schedules_are_checked_and_only_the_default_kind_is_fused():
+    assert Schedule().fused and Schedule(cycle="V").fused
+    assert not Schedule(cycle="W").fused and not Schedule(sweeps=2).fused
+    assert not SEED_SCHEDULE.fused
+    for bad in ({"cycle": "F"}, {"sweeps": 0}, {"coarse_sweeps": 0}, {"max_levels": 0}):
+        with pytest.raises(ValueError):
+            Schedule(**bad)
+
+
 @pytest.mark.parametrize("cycle", ["V", "W"])
 def test_w_cycles_and_v_cycles_converge(cycle):
     g = graph("caves")
     f = rhs(g.n)
-    h = build_hierarchy(g.rows, g.cols, g.edges, cycle=cycle)
+    h = build_hierarchy(g.rows, g.cols, g.edges, Schedule(cycle=cycle))
     x, it = h.solve(f, tol=1e-10, maxiter=200)
     assert relative_residual(g.edges, f, x) < 1e-10
 
@@ -226,7 +234,7 @@ def test_solve_convergence_rate(family):
 def test_solve_agrees_with_a_direct_solve(family, size):
     g = graph(family, size, seed=2)
     f = rhs(g.n)
-    h = build_hierarchy(g.rows, g.cols, g.edges, coarse_size=20)
+    h = build_hierarchy(g.rows, g.cols, g.edges, Schedule(coarse_size=20))
     x, it = h.solve(f, tol=1e-12, maxiter=100)
     ref = np.zeros(g.n)
     ref[1:] = spla.spsolve(laplacian_matrix(g).tocsc()[1:, 1:], f[1:])
@@ -259,7 +267,7 @@ def test_a_small_region_is_one_direct_level():
 
 def test_repr_lists_the_levels():
     g = graph("caves", 64)
-    h = build_hierarchy(g.rows, g.cols, g.edges, coarse_size=20)
+    h = build_hierarchy(g.rows, g.cols, g.edges, Schedule(coarse_size=20))
     text = repr(h)
     assert text.startswith("Hierarchy: K-cycle")
     rows = text.splitlines()[2:]

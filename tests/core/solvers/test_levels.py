@@ -8,7 +8,7 @@ import scipy.sparse as sp
 
 from fluidplan import gallery
 from fluidplan.core.laplacian import grid_graph, laplacian_matrix
-from fluidplan.core.solvers.multigrid import build, build_hierarchy
+from fluidplan.core.solvers.multigrid import Schedule, build, build_hierarchy
 from fluidplan.core.solvers.multigrid.levels import (
     EliminationLevel,
     SmoothingLevel,
@@ -82,7 +82,7 @@ def _gauss_seidel_loop(a, b, x, order, omega=1.0):
 def test_sweeps_are_gauss_seidel_colour_by_colour(reverse, omega):
     """Every smoothing level's sweep against the node-by-node loop over its colours."""
     g = graph("caves", 64)
-    h = build_hierarchy(g.rows, g.cols, g.edges, coarse_size=20)   # 4-colour levels too
+    h = build_hierarchy(g.rows, g.cols, g.edges, Schedule(coarse_size=20))   # 4-colour levels too
     rng = np.random.default_rng(4)
     checked = set()
     for k, lv in enumerate(h.levels):

@@ -9,7 +9,7 @@ Gauss-Seidel (:mod:`.levels`), V- or K-cycles fused into a few sparse
 products (:mod:`.hierarchy`), as a preconditioner of flexible CG.  The design
 and the measurements behind it are in docs/multigrid.md.
 
-``build_hierarchy(rows, cols, edges)`` is the setup (:mod:`.build`),
+``build_hierarchy(rows, cols, edges, Schedule(...))`` is the setup (:mod:`.build`),
 ``Hierarchy.solve(b, tol=..., maxiter=...)`` the solve, and :func:`solve` the
 two behind the solvers' common interface.
 """
@@ -21,9 +21,9 @@ import numpy as np
 from ...problem import SolverOptions
 from ..interface import RegionGraph, SolveResult
 from .build import build_hierarchy
-from .hierarchy import Hierarchy
+from .hierarchy import SEED_SCHEDULE, Hierarchy, Schedule
 
-__all__ = ["build_hierarchy", "Hierarchy", "solve", "MAX_ITER"]
+__all__ = ["build_hierarchy", "Hierarchy", "Schedule", "SEED_SCHEDULE", "solve", "MAX_ITER"]
 
 #: Flexible CG steps allowed when ``options.max_iter`` is not set.
 MAX_ITER = 300

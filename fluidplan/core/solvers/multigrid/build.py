@@ -20,13 +20,11 @@ from .coarsen import (
     eliminate_low_degree,
     is_grid_graph,
 )
-from .hierarchy import Hierarchy
+from .hierarchy import DEFAULT_SCHEDULE, Hierarchy, Schedule
 from .levels import EliminationLevel, SmoothingLevel, direct_level, smoothing_level
 
-__all__ = ["build_hierarchy", "COARSE_SIZE", "KCYCLE_MIN_RATIO", "GAMMA"]
+__all__ = ["build_hierarchy", "KCYCLE_MIN_RATIO", "GAMMA"]
 
-#: A level is solved directly once it has at most this many nodes.
-COARSE_SIZE = 600
 #: Use the K-cycle on a level when it is at least this many times smaller than
 #: the previous smoothing level (keeps the work of a cycle O(n)).
 KCYCLE_MIN_RATIO = 2.8
@@ -35,24 +33,20 @@ KCYCLE_MIN_RATIO = 2.8
 GAMMA = 1.5
 
 
-def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray, *,
-                    max_levels: int | None = None, eliminate: bool = True,
-                    coarse_size: int = COARSE_SIZE, cycle: str = "K", sweeps: int = 1,
-                    coarse_sweeps: int | None = None) -> Hierarchy:
+def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray,
+                    schedule: Schedule = DEFAULT_SCHEDULE) -> Hierarchy:
     """Build the hierarchy for the graph with node cells ``(rows, cols)`` and ``edges``.
 
-    ``max_levels`` counts smoothing (grid) levels, as the seed's "four levels"
-    do; with ``coarse_sweeps`` set, the last one is relaxed rather than solved
-    (the seed's schedule).  The graph must be connected.
+    The graph must be connected.  ``schedule`` says how deep to build and how
+    to cycle (:class:`.Schedule`; :data:`.SEED_SCHEDULE` is the seed's MAM).
     """
     with setup_without_huge_pages():
-        return _build(rows, cols, edges, max_levels=max_levels, eliminate=eliminate,
-                      coarse_size=coarse_size, cycle=cycle, sweeps=sweeps,
-                      coarse_sweeps=coarse_sweeps)
+        return _build(rows, cols, edges, schedule)
 
 
-def _build(rows, cols, edges, *, max_levels, eliminate, coarse_size, cycle, sweeps,
-           coarse_sweeps) -> Hierarchy:
+def _build(rows, cols, edges, schedule: Schedule) -> Hierarchy:
+    max_levels, eliminate = schedule.max_levels, schedule.eliminate
+    coarse_size, coarse_sweeps = schedule.coarse_size, schedule.coarse_sweeps
     n = int(rows.size)
     it = index_dtype(n)
     a = np.ascontiguousarray(edges[:, 0], dtype=it)
@@ -111,8 +105,8 @@ def _build(rows, cols, edges, *, max_levels, eliminate, coarse_size, cycle, swee
     perm = numbering.perm
     inv_perm = np.empty_like(perm)
     inv_perm[perm] = np.arange(perm.size)
-    h = Hierarchy(levels=levels, perm=perm, inv_perm=inv_perm, cycle=cycle, sweeps=sweeps,
-                  coarse_sweeps=coarse_sweeps, dmax=dmax, edges=edges)
+    h = Hierarchy(levels=levels, perm=perm, inv_perm=inv_perm, schedule=schedule, dmax=dmax,
+                  edges=edges)
     for k, lv in enumerate(levels):
         if isinstance(lv, SmoothingLevel):
             lv.finalize(levels[k + 1].n if lv.agg is not None else 0, h.fused, GAMMA)

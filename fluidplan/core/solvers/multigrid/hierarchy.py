@@ -30,13 +30,55 @@ from ..krylov import fused_fcg
 from ..residual import relative_residual, residual_floor
 from .levels import DirectLevel, EliminationLevel, SmoothingLevel
 
-__all__ = ["Hierarchy", "BlackSchurComplement", "KCYCLE_T"]
+__all__ = ["Hierarchy", "BlackSchurComplement", "Schedule", "DEFAULT_SCHEDULE",
+           "SEED_SCHEDULE", "KCYCLE_T", "COARSE_SIZE"]
 
+#: A level is solved directly once it has at most this many nodes.
+COARSE_SIZE = 600
 #: The K-cycle skips its second inner step when the first one reduced the
 #: residual of its level by this factor (Notay's ``t``).
 KCYCLE_T = 0.25
 #: Restarts of :meth:`Hierarchy.solve` from the true residual.
 RESTARTS = 4
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """How deep a hierarchy is built and how it cycles.
+
+    ``cycle`` is ``"K"`` (the default), ``"V"`` or ``"W"``; ``sweeps`` the
+    Gauss-Seidel sweeps down and up on each visit.  ``coarse_sweeps`` ``None``
+    solves the coarsest level; a number relaxes it that many times instead
+    (the seed's schedule).  ``max_levels`` caps the smoothing (grid) levels,
+    as the seed's "four levels" do; ``eliminate`` allows elimination levels;
+    a level of at most ``coarse_size`` nodes is solved directly.
+    """
+
+    cycle: str = "K"
+    sweeps: int = 1
+    coarse_sweeps: int | None = None
+    max_levels: int | None = None
+    eliminate: bool = True
+    coarse_size: int = COARSE_SIZE
+
+    def __post_init__(self) -> None:
+        if self.cycle not in ("K", "V", "W"):
+            raise ValueError(f"cycle must be 'K', 'V' or 'W', not {self.cycle!r}")
+        if self.sweeps < 1 or (self.coarse_sweeps is not None and self.coarse_sweeps < 1):
+            raise ValueError("sweeps and coarse_sweeps must be at least 1")
+        if self.max_levels is not None and self.max_levels < 1:
+            raise ValueError("max_levels must be at least 1")
+
+    @property
+    def fused(self) -> bool:
+        """The default schedule (K- or V-cycle, one sweep) runs the fused code path."""
+        return self.cycle in ("K", "V") and self.sweeps == 1 and self.coarse_sweeps is None
+
+
+#: The default: K-cycles with one sweep, as deep as the graph allows, the coarsest solved.
+DEFAULT_SCHEDULE = Schedule()
+#: The seed's MAM schedule: four grids, V-cycles, three sweeps on each, the coarsest relaxed.
+SEED_SCHEDULE = Schedule(cycle="V", sweeps=3, coarse_sweeps=3, max_levels=4, eliminate=False)
 
 
 @dataclass(eq=False)
@@ -52,9 +94,7 @@ class Hierarchy:
     levels: list
     perm: np.ndarray
     inv_perm: np.ndarray
-    cycle: str = "K"
-    sweeps: int = 1
-    coarse_sweeps: int | None = None   # the seed's schedule relaxes the coarsest level
+    schedule: Schedule = DEFAULT_SCHEDULE
     info: dict = field(default_factory=dict)
     A0: Csr | None = None              # the fine operator, when level 0 cannot apply it
     dmax: float | None = None          # the fine operator's largest degree
@@ -62,7 +102,8 @@ class Hierarchy:
 
     def __repr__(self) -> str:
         grids = self.info.get("grids", 0)
-        lines = [f"Hierarchy: {self.cycle}-cycle, {self.sweeps} sweep(s), "
+        cycle = self.schedule.cycle
+        lines = [f"Hierarchy: {cycle}-cycle, {self.schedule.sweeps} sweep(s), "
                  f"{len(self.levels)} levels ({grids} grids), "
                  f"{'fused' if self.fused else 'general'} path",
                  "  level  kind       nodes  smoother"]
@@ -70,7 +111,7 @@ class Hierarchy:
             smoother = ""
             if isinstance(lv, SmoothingLevel):
                 smoother = "red-black" if lv.rb else f"{lv.colours} colours"
-                smoother += ", K-cycle" if lv.kcycle and self.cycle == "K" else ""
+                smoother += ", K-cycle" if lv.kcycle and cycle == "K" else ""
             lines.append(f"  {k:5d}  {lv.kind:9s} {lv.n:6d}  {smoother}".rstrip())
         return "\n".join(lines)
 
@@ -82,8 +123,8 @@ class Hierarchy:
 
     @property
     def fused(self) -> bool:
-        """The default schedule (K- or V-cycle, one sweep) runs the fused code path."""
-        return self.cycle in ("K", "V") and self.sweeps == 1 and self.coarse_sweeps is None
+        """The schedule runs the fused code path (:attr:`Schedule.fused`)."""
+        return self.schedule.fused
 
     def to_internal_order(self, v: np.ndarray) -> np.ndarray:
         """A vector in the caller's node order, permuted to the hierarchy's."""
@@ -196,7 +237,7 @@ class Hierarchy:
         """``out ≈ A_k⁻¹ b`` as the level above asks for it: the K-cycle's two Krylov steps
         on a K-cycle level, one cycle elsewhere."""
         lv = self.levels[k]
-        if self.cycle == "K" and isinstance(lv, SmoothingLevel) and lv.kcycle:
+        if self.schedule.cycle == "K" and isinstance(lv, SmoothingLevel) and lv.kcycle:
             self.fused_kcycle(k, b, out)
         else:
             self.fused_cycle(k, b, out, None)
@@ -361,9 +402,9 @@ class Hierarchy:
     def general_visit(self, k: int, b: np.ndarray) -> np.ndarray:
         """``≈ A_k⁻¹ b`` as the level above asks for it: a K-cycle, two cycles (W) or one."""
         lv = self.levels[k]
-        if isinstance(lv, SmoothingLevel) and lv.kcycle and self.cycle == "K":
+        if isinstance(lv, SmoothingLevel) and lv.kcycle and self.schedule.cycle == "K":
             return self.general_kcycle(k, b)
-        if isinstance(lv, SmoothingLevel) and self.cycle == "W":
+        if isinstance(lv, SmoothingLevel) and self.schedule.cycle == "W":
             x = self.general_cycle(k, b)
             return x + self.general_cycle(k, b - lv.matvec(x))
         return self.general_cycle(k, b)
@@ -378,16 +419,16 @@ class Hierarchy:
             return lv.prolong(b, self.general_visit(k + 1, lv.restrict(b)))
         x = np.zeros(lv.n)
         if lv.agg is None:  # the seed's schedule: relax the coarsest grid instead of solving
-            for _ in range(self.coarse_sweeps or 1):
+            for _ in range(self.schedule.coarse_sweeps or 1):
                 lv.sweep(b, x)
             lv.sweep(b, x, reverse=True)
             return x
-        for _ in range(self.sweeps):
+        for _ in range(self.schedule.sweeps):
             lv.sweep(b, x)
         r = b - lv.matvec(x)
         rc = np.bincount(lv.agg, weights=r, minlength=self.levels[k + 1].n)
         x += self.general_visit(k + 1, rc)[lv.agg]
-        for _ in range(self.sweeps):
+        for _ in range(self.schedule.sweeps):
             lv.sweep(b, x, reverse=True)
         return x
 

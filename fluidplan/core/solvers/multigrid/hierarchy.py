@@ -116,7 +116,7 @@ class Hierarchy:
         return "\n".join(lines)
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
-        """The fine operator ``A x`` (in fine-level order)."""
+        """The fine operator ``A x`` (internal order)."""
         if self.A0 is not None:
             return self.A0.matmul(x)
         return self.levels[0].matvec(x)
@@ -202,7 +202,7 @@ class Hierarchy:
 
     # -- one preconditioner application -----------------------------------------
     def apply(self, b: np.ndarray) -> np.ndarray:
-        """Approximate ``A⁻¹ b`` with one cycle from a zero guess (fine-level order)."""
+        """Approximate ``A⁻¹ b`` with one cycle from a zero guess (internal order)."""
         if self.fused:
             x = np.empty(b.size)
             self.fused_cycle(0, b, x, None)

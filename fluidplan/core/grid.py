@@ -17,6 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from ..errors import InputError, MapError
+from .indexing import index_dtype
 
 __all__ = ["FREE", "OCCUPIED", "UNKNOWN", "OccupancyGrid", "Frame", "FOUR_CONNECTED",
            "label_regions", "is_union_of_regions", "cell_of", "cells_of", "wrap_degrees"]
@@ -270,7 +271,7 @@ def label_regions(free: np.ndarray) -> tuple[np.ndarray, int]:
         keep = np.ones(up.size, dtype=bool)
         keep[1:] = (up[1:] != up[:-1]) | (down[1:] != down[:-1])
         up, down = up[keep], down[keep]
-    idx = np.int32 if nruns < 2**31 - 1 else np.int64
+    idx = index_dtype(nruns)
     g = csr_matrix((np.ones(up.size, dtype=np.int8), (up.astype(idx), down.astype(idx))),
                    shape=(nruns, nruns))
     count, comp = connected_components(g, directed=False)

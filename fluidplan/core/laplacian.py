@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from .indexing import index_dtype
+
 __all__ = ["GridGraph", "grid_graph", "apply_laplacian", "laplacian_matrix", "edge_laplacian"]
 
 
@@ -69,16 +71,16 @@ def grid_graph(mask: np.ndarray) -> GridGraph:
     mask = np.ascontiguousarray(mask, dtype=bool)
     rows, cols = np.nonzero(mask)
     n = rows.size
-    index_dtype = np.int32 if n < 2**31 - 1 else np.int64
-    index = np.full(mask.shape, -1, dtype=index_dtype)
-    index[rows, cols] = np.arange(n, dtype=index_dtype)
+    itype = index_dtype(n)
+    index = np.full(mask.shape, -1, dtype=itype)
+    index[rows, cols] = np.arange(n, dtype=itype)
     h = mask[:, :-1] & mask[:, 1:]
     v = mask[:-1, :] & mask[1:, :]
     i = np.concatenate([index[:, :-1][h], index[:-1, :][v]])
     j = np.concatenate([index[:, 1:][h], index[1:, :][v]])
     edges = np.stack([i, j], axis=1)
-    return GridGraph(mask=mask, index=index, rows=rows.astype(index_dtype),
-                     cols=cols.astype(index_dtype), edges=edges)
+    return GridGraph(mask=mask, index=index, rows=rows.astype(itype),
+                     cols=cols.astype(itype), edges=edges)
 
 
 def laplacian_matrix(graph: GridGraph, weights: np.ndarray | None = None) -> sp.csr_matrix:

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ..core.grid import Frame
+from ..core.grid import Frame, wrap_degrees
 from ._csvfmt import fixed_columns, join_columns, text_column
 from .atomic import atomic_write
 
@@ -48,7 +48,7 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     row = np.concatenate([p.y for p in done])
     x, y = frame.from_grid(col, row)
     theta = frame.theta_from_grid(np.concatenate([p.theta for p in done]))
-    theta = (theta + 180.0) % 360.0 - 180.0
+    theta = wrap_degrees(theta)
     phi = np.concatenate([p.phi for p in done])
     speed = np.concatenate([p.speed for p in done])
     tm = np.concatenate([p.time for p in done])

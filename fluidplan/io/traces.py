@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.grid import cells_of
 from ..errors import InputError
 from .paths_csv import read_paths_csv
 
@@ -79,7 +80,7 @@ def load_traces(paths_file, potential, frame=None, shapes: dict | None = None,
                              f"{cols['y'][j]:g} does not match col,row = {col[j]:g},"
                              f"{row[j]:g} in the {frame.kind} frame of a {w} x {h} map; was "
                              "the file planned on another map?", path=paths_file)
-        rc = np.floor(row + 0.5).astype(np.intp), np.floor(col + 0.5).astype(np.intp)
+        rc = cells_of(col, row)
         blocked = ~grid.free[rc]
         if blocked.any():
             j = int(np.argmax(blocked))

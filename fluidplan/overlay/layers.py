@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.flow import velocity
+from ..core.grid import wrap_degrees
 from ..core.shapes.footprint import polygon_at  # the overlay's one import of it
 from .colour import (
     FREE_RGB,
@@ -229,7 +230,7 @@ def footprint_poses(x, y, theta, spacing: float, max_count: int = 60) -> np.ndar
     i = np.clip(np.searchsorted(arc, s, side="right") - 1, 0, n - 2)
     f = np.where(seg[i] > 0, (s - arc[i]) / np.where(seg[i] > 0, seg[i], 1.0), 1.0)
     f = np.clip(f, 0.0, 1.0)
-    dth = (th[i + 1] - th[i] + 180.0) % 360.0 - 180.0
+    dth = wrap_degrees(th[i + 1] - th[i])
     out = np.stack([x[i] + f * (x[i + 1] - x[i]), y[i] + f * (y[i + 1] - y[i]),
                     th[i] + f * dth], axis=1)
     out[0] = (x[0], y[0], th[0])

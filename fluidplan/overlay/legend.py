@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core.grid import cells_of
 from .colour import HALO_RGB, UNSOLVED_RGB, colormap, path_color
 from .raster import hatch
 
@@ -179,8 +180,8 @@ def busy_cells(free, traces, potential) -> tuple[np.ndarray, np.ndarray]:
             arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
             s = np.arange(0.0, arc[-1] + 0.5, 0.5)
             x, y = np.interp(s, arc, x), np.interp(s, arc, y)
-        r = np.clip(np.floor(y + 0.5).astype(np.intp), 0, h - 1)
-        c = np.clip(np.floor(x + 0.5).astype(np.intp), 0, w - 1)
+        r, c = cells_of(x, y)
+        r, c = np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)
         np.add.at(marks, (r, c), 1.0)
         marks[max(0, r[0] - 1):r[0] + 2, max(0, c[0] - 1):c[0] + 2] += 25.0  # the start dot
     for e in tuple(getattr(potential, "sinks", ())) + tuple(getattr(potential, "sources", ())):

@@ -12,6 +12,12 @@ from PIL import Image
 
 from fluidplan import gallery
 from fluidplan.cli.main import main
+from tests.cli.failures import (
+    assert_untouched,
+    one_line_error,
+    seed_outputs,
+    write,
+)
 
 
 def run_cli(argv, capsys):
@@ -305,3 +311,26 @@ def test_a_ros_map_in_the_world_frame(tmp_path, capsys):
                               tmp_path / "tall/paths.csv", "-o", target], capsys)
     assert code == 2 and out == "" and not target.exists()
     assert "tall/paths.csv" in err and "world frame" in err
+
+
+# -- failures --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text,where,msg", [
+    ("path_id,step,x,y\n", "p.csv:1", "header must be"),
+    ("HEADER\nstart1,0,3,3,0,3,3,1,1,0\nstart1,1,3,x,0,3,3,1,1,0\n", "p.csv:3",
+     "column 'y' is not a number"),
+    ("HEADER\nstart1,0,3,3,0,3,3,1,1,0\nstart1,1,3,3,0,nan,3,1,1,0\n", "p.csv:3",
+     "column 'col' must be finite"),
+    ("HEADER\n\"a\nb\",0,3,3,0,3,3,1,1,0\nc,0,3,3\n", "p.csv:4", "expected 10 values"),
+    ("HEADER\nstart1,0,500,3,0,500,3,1,1,0\n", "p.csv", "off the potential's 40 x 30 map"),
+])
+def test_bad_paths_csv_for_render(cli, room, room_potential, text, where, msg):
+    from fluidplan.io.paths_csv import PATH_COLUMNS
+
+    folder, _, _ = room
+    write(folder / "p.csv", text.replace("HEADER", ",".join(PATH_COLUMNS)))
+    out = folder / "out"
+    old = seed_outputs(out, ["overlay.png"])
+    r = cli("render", room_potential, "--paths", folder / "p.csv", "-o", out / "overlay.png")
+    one_line_error(r, 2, where, msg)
+    assert_untouched(out, old)

@@ -12,7 +12,7 @@
 
 The checks come from :mod:`tests.helpers` (a path validator, a flood fill),
 written independently of the planner.  (SOR, multigrid and direct agreeing is
-tests/core/test_solvers.py.)
+tests/core/solvers/.)
 """
 
 from __future__ import annotations

@@ -13,6 +13,8 @@ import contextlib
 import numpy as np
 import scipy.sparse as sp
 
+from ..indexing import index_dtype as _index_dtype
+
 __all__ = ["SPARSETOOLS", "COO_MATVEC", "Csr", "dot", "index_dtype", "entry_rows",
            "node_priority", "setup_without_huge_pages"]
 
@@ -76,7 +78,7 @@ def dot(x: np.ndarray, y: np.ndarray) -> float:
 
 def index_dtype(size: int):
     """The index dtype for arrays indexing ``size`` things (int32 unless too many)."""
-    return np.int32 if size < 2**31 - 1 else np.int64
+    return _index_dtype(size)
 
 
 def entry_rows(indptr: np.ndarray, dtype) -> np.ndarray:

@@ -32,6 +32,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from ..collision import BlockedFeatures, blocked_features
 from ..flow import velocity
+from ..indexing import index_dtype
 from ..speed import reference_gradient
 
 __all__ = ["MOVES", "XI", "STEP_LEN", "DescentField"]
@@ -157,7 +158,7 @@ class DescentField:
         indptr = np.zeros(n + 1, dtype=np.int64)
         np.cumsum(counts, out=indptr[1:])
         nnz = int(indptr[-1])
-        index_type = np.int32 if n < 2**31 - 1 and nnz < 2**31 - 1 else np.int64
+        index_type = index_dtype(n, nnz)
         hit = np.flatnonzero(arrive_t)
         cell, k = hit >> 3, hit & 7
         indices = (cell - offsets[k]).astype(index_type, copy=False)

@@ -17,7 +17,10 @@ from ..io.paths_csv import write_paths_csv, write_summary_csv
 from .console import emit_json
 from .exitcodes import ExitCode
 
-__all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport"]
+__all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport", "WARNINGS"]
+
+#: Starts named one by one on stderr when they do not reach their goal; the rest are counted.
+WARNINGS = 20
 
 
 def planner_options(scenario, method: str | None) -> tuple[PlannerOptions, SpeedOptions]:
@@ -91,7 +94,10 @@ class PlanReport:
             detail = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
             click.echo(f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
                        + ", ".join(self.outputs.values()))
-            for p in self.paths:
-                if p.status != Status.REACHED:
-                    click.echo(f"fluidplan: warning: {p.name}: {p.status}", err=True)
+            failed = [p for p in self.paths if p.status != Status.REACHED]
+            for p in failed[:WARNINGS]:
+                click.echo(f"fluidplan: warning: {p.name}: {p.status} ({p.reason})", err=True)
+            if len(failed) > WARNINGS:
+                click.echo(f"fluidplan: warning: ... and {len(failed) - WARNINGS} more that did "
+                           "not reach their goal (summary.csv gives each reason)", err=True)
         return self.exit_code

@@ -25,6 +25,7 @@ class Status(str, Enum):
     REACHED = "reached"
     UNREACHABLE = "unreachable"
     START_BLOCKED = "start_blocked"
+    OFF_MAP = "off_map"
     STUCK = "stuck"
     NO_FEASIBLE_POSE = "no_feasible_pose"
 
@@ -38,7 +39,8 @@ class Status(str, Enum):
 class PlannedPath:
     """One start's result: status, poses, and the profile along them.
 
-    An unreached start has a single pose (its start) or the poses it got to.
+    An unreached start has a single pose (its start) or the poses it got to,
+    and ``reason`` says in a sentence why it did not reach its goal.
     """
 
     name: str
@@ -56,6 +58,7 @@ class PlannedPath:
     fallbacks: int = 0
     method: str = "sfm"
     shape: object = None
+    reason: str = ""
     info: dict = field(default_factory=dict)
 
     @property
@@ -95,7 +98,8 @@ def turning_degrees(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.degrees(np.abs(d).sum()))
 
 
-def failed_path(robot: Robot, status: Status, method: str, xs=None, ys=None) -> PlannedPath:
+def failed_path(robot: Robot, status: Status, method: str, reason: str, xs=None, ys=None
+                ) -> PlannedPath:
     """The result of a start that did not reach its goal: its start, or the poses it got to."""
     x = np.array([robot.x]) if xs is None else np.asarray(xs, float)
     y = np.array([robot.y]) if ys is None else np.asarray(ys, float)
@@ -103,4 +107,5 @@ def failed_path(robot: Robot, status: Status, method: str, xs=None, ys=None) -> 
     th = np.full(n, robot.theta if robot.theta is not None else 0.0)
     return PlannedPath(name=robot.name, status=status, x=x, y=y, theta=th,
                        phi=np.full(n, np.nan), speed=np.zeros(n), time=np.zeros(n),
-                       start=(robot.x, robot.y), method=method, shape=robot.shape)
+                       start=(robot.x, robot.y), method=method, shape=robot.shape,
+                       reason=reason)

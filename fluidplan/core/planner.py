@@ -87,12 +87,18 @@ class Planner:
         shaped: dict[tuple, list[int]] = {}
         for i, rb in enumerate(robots):
             r, c = rb.cell
-            if not (0 <= r < h and 0 <= c < w) or not point.grid.free[r, c]:
-                results[i] = failed_path(rb, Status.START_BLOCKED, method)
+            if not (0 <= r < h and 0 <= c < w):
+                results[i] = failed_path(rb, Status.OFF_MAP, method,
+                                         f"the start is off the map ({w} x {h} cells)")
+            elif not point.grid.free[r, c]:
+                results[i] = failed_path(rb, Status.START_BLOCKED, method,
+                                         f"the start lies on an obstacle (cell col={c}, "
+                                         f"row={r})")
             elif rb.shape is not None:
                 shaped.setdefault(rb.shape.key, []).append(i)
             elif not field.solved[r, c]:
-                results[i] = failed_path(rb, Status.UNREACHABLE, method)
+                results[i] = failed_path(rb, Status.UNREACHABLE, method,
+                                         "the start's free region holds no goal")
             else:
                 todo.append(i)
         for group in shaped.values():
@@ -143,7 +149,9 @@ class Planner:
         done = []
         for j, rb in enumerate(robots):
             if not ok[j]:
-                out[j] = failed_path(rb, Status.STUCK, method, xs[j], ys[j])
+                out[j] = failed_path(rb, Status.STUCK, method,
+                                     f"the descent stopped short of the goal after "
+                                     f"{xs[j].size} poses", xs[j], ys[j])
                 continue
             if opts.tighten and opts.spacing:
                 xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
@@ -218,15 +226,13 @@ class Planner:
             r, c = rb.cell
             tr = time.perf_counter()
             if not space.cfree[r, c]:
-                p = failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped")
-                p.info["reason"] = "no collision-free heading at the start"
-                out.append(p)
+                out.append(failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped",
+                                       "no collision-free heading at the start"))
                 continue
             if cpot is None or not np.isfinite(cpot.phi[r, c]):
-                p = failed_path(rb, Status.UNREACHABLE, "shaped")
-                p.info["reason"] = space.reason or ("the start's free region of the "
-                                                    "configuration space holds no goal")
-                out.append(p)
+                out.append(failed_path(rb, Status.UNREACHABLE, "shaped", space.reason or (
+                    "start and goal not connected in the configuration space: the robot "
+                    "fits in no heading somewhere between them")))
                 continue
             field = self.field(cpot)
             cells, _, ok = walk_cells(field, np.array([r * field.w + c]),
@@ -239,10 +245,10 @@ class Planner:
             info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
                     "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
-                p = failed_path(rb, res.status, "shaped", res.x, res.y)
+                p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
                 p.theta = res.theta
                 p.fallbacks = res.searches
-                p.info.update(info, reason=res.reason)
+                p.info.update(info)
                 out.append(p)
                 continue
             x, y, th = res.x, res.y, res.theta

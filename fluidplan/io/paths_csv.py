@@ -26,7 +26,7 @@ __all__ = ["PATH_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv", "write_summary_
 
 PATH_COLUMNS = ("path_id", "step", "x", "y", "theta", "col", "row", "phi", "speed", "time")
 SUMMARY_COLUMNS = ("path_id", "status", "steps", "length", "min_clearance", "start_x",
-                   "start_y", "goal_x", "goal_y", "seconds")
+                   "start_y", "goal_x", "goal_y", "seconds", "reason")
 
 
 #: The columns that place a pose: a paths.csv must give them as finite numbers.
@@ -110,7 +110,9 @@ def summary_rows(paths, frame: Frame, default_goal=None) -> list[dict]:
             # the robot's travel time along the path (the last pose's ``time``): a
             # property of the path, so the file is the same on every run
             "seconds": float(p.time[-1]) if reached and p.time.size else 0.0,
+            "reason": "" if reached else p.reason,
         })
+        rows[-1]["travel_seconds"] = rows[-1]["seconds"]
     return rows
 
 
@@ -124,7 +126,7 @@ def write_summary_csv(target, paths, frame: Frame, default_goal=None) -> list[di
         w.writerow([r["path_id"], r["status"], r["steps"], _fmt(r["length"], xy),
                     _fmt(r["min_clearance"], xy), _fmt(r["start_x"], xy),
                     _fmt(r["start_y"], xy), _fmt(r["goal_x"], xy), _fmt(r["goal_y"], xy),
-                    _fmt(r["seconds"], 6)])
+                    _fmt(r["seconds"], 6), r["reason"]])
     with atomic_write(target, "w") as fh:
         fh.write(buf.getvalue())
     return rows

@@ -61,10 +61,16 @@ def test_mixed_good_and_bad_starts_exit_3(cli, potential, tmp_path):
     assert r.code == 3
     doc = json.loads(r.out)
     status = {p["path_id"]: p["status"] for p in doc["paths"]}
-    assert status == {"good": "reached", "wall": "start_blocked", "off": "start_blocked",
+    assert status == {"good": "reached", "wall": "start_blocked", "off": "off_map",
                       "pocket": "unreachable"}
     summary = read_csv(tmp_path / "o" / "summary.csv")
     assert {s["path_id"]: s["status"] for s in summary} == status
+    # every status but reached says why, in the CSV and the JSON alike
+    reasons = {s["path_id"]: s["reason"] for s in summary}
+    assert reasons == {"good": "", "wall": "the start lies on an obstacle (cell col=0, row=0)",
+                       "off": "the start is off the map (40 x 30 cells)",
+                       "pocket": "the start's free region holds no goal"}
+    assert {p["path_id"]: p["reason"] for p in doc["paths"]} == reasons
 
 
 def test_bad_starts_file_is_exit_2(cli, potential, tmp_path):
@@ -212,7 +218,7 @@ def test_absurd_start_coordinates(cli, room, room_potential):
     assert not (folder / "o").exists()
     write(folder / "s.csv", "x,y\n3,3\n1e15,3\n")          # far off the map: a status
     r = cli("plan", "--reuse", room_potential, "--starts", folder / "s.csv", "-o", folder / "o")
-    assert r.code == 3 and "start2: start_blocked" in r.err
+    assert r.code == 3 and "start2: off_map (the start is off the map" in r.err
 
 
 def _npz_parts(pot: Path):
@@ -423,14 +429,17 @@ def test_mixed_good_and_bad_starts(cli, room, room_potential):
     # a warning names every start that did not reach, one line each
     lines = r.err.strip().splitlines()
     assert lines == [f"fluidplan: warning: {n}: {s}" for n, s in (
-        ("wall", "start_blocked"), ("door_wall", "start_blocked"), ("off", "start_blocked"),
-        ("neg", "start_blocked"), ("pocket", "unreachable"))]
+        ("wall", "start_blocked (the start lies on an obstacle (cell col=0, row=0))"),
+        ("door_wall", "start_blocked (the start lies on an obstacle (cell col=20, row=5))"),
+        ("off", "off_map (the start is off the map (40 x 30 cells))"),
+        ("neg", "off_map (the start is off the map (40 x 30 cells))"),
+        ("pocket", "unreachable (the start's free region holds no goal)"))]
     r = cli("plan", "--reuse", room_potential, "--starts", folder / "s.csv", "-o", out,
             "--overlay", out / "overlay.png", "--json")
     assert r.code == 3, r.err
     assert "Traceback" not in r.err
     want = {"good": "reached", "wall": "start_blocked", "door_wall": "start_blocked",
-            "off": "start_blocked", "neg": "start_blocked", "pocket": "unreachable",
+            "off": "off_map", "neg": "off_map", "pocket": "unreachable",
             "good2": "reached"}
     doc = json.loads(r.out)
     assert {p["path_id"]: p["status"] for p in doc["paths"]} == want
@@ -569,3 +578,16 @@ def test_interrupt_while_drawing_leaves_every_output_as_it_was(cli, room, monkey
     r = cli("run", scen, "-o", out)
     one_line_error(r, code, "no partial output")
     assert_untouched(out, old)
+
+
+def test_many_unreached_starts_are_counted_not_listed(cli, room, room_potential):
+    folder, _, _ = room
+    rows = "".join(f"{500 + i},5,far{i}\n" for i in range(30))
+    write(folder / "s.csv", "x,y,name\n3,3,good\n" + rows)
+    r = cli("plan", "--reuse", room_potential, "--starts", folder / "s.csv", "-o", folder / "o")
+    assert r.code == 3
+    lines = r.err.strip().splitlines()
+    assert len(lines) == 21 and lines[0].startswith("fluidplan: warning: far0: off_map")
+    assert lines[-1] == ("fluidplan: warning: ... and 10 more that did not reach their goal "
+                         "(summary.csv gives each reason)")
+    assert len(read_csv(folder / "o" / "summary.csv")) == 31

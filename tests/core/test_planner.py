@@ -43,7 +43,10 @@ def test_statuses_for_bad_starts():
     sol = solved_on(free, (4, 4))
     paths = plan(sol, robots_at([(2, 2), (0, 0), (50, 3), (15, 4)]))
     assert [p.status for p in paths] == [Status.REACHED, Status.START_BLOCKED,
-                                         Status.START_BLOCKED, Status.UNREACHABLE]
+                                         Status.OFF_MAP, Status.UNREACHABLE]
+    assert [p.reason for p in paths] == ["", "the start lies on an obstacle (cell col=0, row=0)",
+                                         "the start is off the map (20 x 10 cells)",
+                                         "the start's free region holds no goal"]
     assert [p.name for p in paths] == ["start1", "start2", "start3", "start4"]
     # an unreached start keeps its start as its one pose
     assert [(p.x.tolist(), p.y.tolist()) for p in paths[1:]] == [([0.0], [0.0]), ([50.0], [3.0]),

@@ -73,7 +73,8 @@ def test_big_rectangle_gets_a_clear_status(rooms_potential):
     (p,) = plan(pot, [Robot("big", 19.0, 19.0, 0.0, BIG)])
     assert p.status == Status.UNREACHABLE
     # it fits in rooms A and C but no door: the goal's region of its space is C alone
-    assert p.info["reason"] == "the start's free region of the configuration space holds no goal"
+    assert p.reason == ("start and goal not connected in the configuration space: the robot "
+                        "fits in no heading somewhere between them")
 
 
 def test_start_pose_in_collision_is_no_feasible_pose(rooms_potential):
@@ -83,8 +84,8 @@ def test_start_pose_in_collision_is_no_feasible_pose(rooms_potential):
     assert p.status == Status.NO_FEASIBLE_POSE
     (q,) = plan(pot, [Robot("corner", 4.0, 4.0, None, RECT)])
     assert q.status == Status.NO_FEASIBLE_POSE
-    assert q.info["reason"] == "no collision-free heading at the start"
-    assert p.info["reason"] == "the footprint at the start pose overlaps an obstacle"
+    assert q.reason == "no collision-free heading at the start"
+    assert p.reason == "the footprint at the start pose overlaps an obstacle"
 
 
 def test_robots_of_different_shapes_share_one_potential(rooms_potential):

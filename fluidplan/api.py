@@ -24,6 +24,9 @@ from .core.path import PlannedPath, Status
 from .core.planner import MissingShapeError, Planner
 from .core.potential import Potential, estimate_solve_bytes, source_term
 from .core.problem import Endpoint, PlannerOptions, Problem, Robot, SolverOptions, SpeedOptions
+from .core.shapes.cspace import ConfigurationSpace
+from .core.shapes.motion import ShapeMotionPlanner
+from .core.shapes.search import distance_to
 from .core.shapes.shape import Shape
 from .core.solution import Solution
 from .core.solution import solve as _solve
@@ -109,11 +112,28 @@ def load_solution(path) -> Solution:
     return _load_solution(path)[0]
 
 
+def _shape_verdict(free, robot: Robot, goal_cell, spaces: dict) -> tuple[Status, str]:
+    """What ``run`` will decide for a shaped robot: its configuration space and the lattice
+    search, without the potential."""
+    key = robot.shape.key
+    if key not in spaces:
+        cs = ConfigurationSpace(free, robot.shape)
+        ok = not cs.too_big and cs.cfree[goal_cell]
+        spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None,
+                       distance_to(cs.cfree, goal_cell) if ok else None)
+    cs, motions, distance = spaces[key]
+    if motions is None:
+        return Status.UNREACHABLE, "the robot fits in no heading at the goal"
+    return motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
+
+
 def check_scenario(scen: Scenario) -> dict:
     """What a scenario asks for, and whether each start can reach a goal; solves nothing.
 
     Returns a JSON-ready document: the map, the free regions, every goal,
-    source and start with its region, and the memory a solve would need.
+    source and start with its region and the status ``run`` will give it (for a
+    shaped robot: its start pose and the lattice search over its configuration
+    space), and the memory a solve would need.
     """
     problem = scen.problem
     grid = scen.grid
@@ -134,11 +154,25 @@ def check_scenario(scen: Scenario) -> dict:
         return [round(float(fx), 6), round(float(fy), 6)]
 
     starts = []
+    spaces: dict = {}
+    goal_cell = problem.sinks[0].cell
     for r in scen.all_starts:
         lab = grid.region_of(r.cell)
+        rr, cc = r.cell
+        if not grid.in_bounds(rr, cc):
+            status, reason = Status.OFF_MAP, "the start is off the map"
+        elif not grid.free[rr, cc]:
+            status, reason = Status.START_BLOCKED, "the start lies on an obstacle"
+        elif lab not in goal_regions:
+            status, reason = Status.UNREACHABLE, "the start's free region holds no goal"
+        elif r.shape is not None:
+            status, reason = _shape_verdict(grid.free, r, goal_cell, spaces)
+        else:
+            status, reason = Status.REACHED, ""
         starts.append({"name": r.name, "at": point(r.x, r.y), "region": lab,
                        "shape": None if r.shape is None else r.shape.describe()["type"],
-                       "reaches_goal": lab in goal_regions and lab != 0})
+                       "status": str(status), "reason": reason,
+                       "reaches_goal": status == Status.REACHED})
     return {
         "scenario": str(scen.path),
         "map": {"path": str(scen.map.path), "kind": scen.map.kind, "width": grid.width,

@@ -33,9 +33,8 @@ def command(scenario, as_json, quiet):
     frame_kind = doc["frame"]
     for s in starts:
         if not s["reaches_goal"]:
-            click.echo(f"fluidplan: warning: start {s['name']!r} at {s['at']} lies in free "
-                       f"region {s['region']}, which holds no goal: it cannot reach it",
-                       err=True)
+            click.echo(f"fluidplan: warning: start {s['name']!r} at {s['at']} cannot reach "
+                       f"the goal: {s['status']} ({s['reason']})", err=True)
     if as_json:
         emit_json(doc)
     elif not quiet:
@@ -53,7 +52,7 @@ def command(scenario, as_json, quiet):
         ok = sum(1 for s in starts if s["reaches_goal"])
         click.echo(f"starts: {len(starts)} ({ok} can reach a goal)")
         for s in starts[:50]:
-            mark = "" if s["reaches_goal"] else "  <- cannot reach a goal"
+            mark = "" if s["reaches_goal"] else f"  <- {s['status']}: {s['reason']}"
             shape = f" [{s['shape']}]" if s["shape"] else ""
             click.echo(f"  {s['name']}{shape} {s['at']}: region {s['region']}{mark}")
         if len(starts) > 50:

@@ -22,7 +22,7 @@ from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance
-from .shapes.motion import ShapeMotionPlanner
+from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
 from .shapes.search import distance_to
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
@@ -230,9 +230,8 @@ class Planner:
                                        "no collision-free heading at the start"))
                 continue
             if cpot is None or not np.isfinite(cpot.phi[r, c]):
-                out.append(failed_path(rb, Status.UNREACHABLE, "shaped", space.reason or (
-                    "start and goal not connected in the configuration space: the robot "
-                    "fits in no heading somewhere between them")))
+                out.append(failed_path(rb, Status.UNREACHABLE, "shaped",
+                                       space.reason or NOT_CONNECTED))
                 continue
             field = self.field(cpot)
             cells, _, ok = walk_cells(field, np.array([r * field.w + c]),

@@ -64,3 +64,32 @@ def test_python_dash_m_runs_the_cli():
     assert r.returncode == 0
     for cmd in ("solve", "plan", "run", "render", "check", "bench"):
         assert cmd in r.stdout
+
+
+def test_check_is_shape_aware_and_agrees_with_run(cli, tmp_path):
+    """check decides each shaped robot as run does: its start pose, then the lattice search."""
+    import json
+
+    from tests.builders import three_rooms
+    from tests.conftest import save_map
+
+    save_map(tmp_path / "rooms.png", three_rooms())
+    scen = tmp_path / "s.yaml"
+    scen.write_text(
+        "version: 1\nmap: rooms.png\ngoal: [60, 60]\nrobots:\n"
+        "  - {name: cart, start: [12, 20, 90], shape: {type: rectangle, length: 10, width: 3}}\n"
+        "  - {name: big, start: [19, 19, 0], shape: {type: rectangle, length: 9, width: 8}}\n"
+        "  - {name: wedged, start: [5, 20, 0], shape: {type: rectangle, length: 10, width: 3}}\n"
+        "  - {name: point, start: [10, 10]}\n")
+    r = cli("check", scen, "--json")
+    assert r.code == 0, r.err
+    got = {s["name"]: (s["status"], s["reason"]) for s in json.loads(r.out)["starts"]}
+    assert got["cart"] == ("reached", "") and got["point"] == ("reached", "")
+    assert got["wedged"] == ("no_feasible_pose",
+                             "the footprint at the start pose overlaps an obstacle")
+    assert got["big"] == ("unreachable", "start and goal not connected in the configuration "
+                          "space: the robot fits in no heading somewhere between them")
+    r = cli("run", scen, "-o", tmp_path / "out", "--json")
+    assert r.code == 3
+    ran = {p["path_id"]: (p["status"], p["reason"]) for p in json.loads(r.out)["paths"]}
+    assert ran == got

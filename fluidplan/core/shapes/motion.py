@@ -29,10 +29,14 @@ from .follow import PoseFollower, compress
 from .footprint import footprint_clearance
 from .search import complete_search
 
-__all__ = ["Motion", "ShapeMotionPlanner", "motion_is_clear", "DELTA"]
+__all__ = ["Motion", "ShapeMotionPlanner", "motion_is_clear", "DELTA", "NOT_CONNECTED"]
 
 #: Largest displacement (cells) of any robot point between two checked samples of a motion.
 DELTA = 0.05
+#: Why a robot whose start and goal lie in different regions of its configuration space
+#: cannot reach: no path of cells where it fits in some heading joins them.
+NOT_CONNECTED = ("start and goal not connected in the configuration space: the robot fits in "
+                 "no heading somewhere between them")
 
 
 @dataclass
@@ -123,6 +127,28 @@ class ShapeMotionPlanner:
                                (ix / sub, iy / sub, fp.theta(k))):
                 return ix, iy, k
         return None
+
+    def decide(self, start: tuple[float, float, float | None], goal_cell: tuple[int, int],
+               distance: np.ndarray | None) -> tuple[Status, str]:
+        """Whether the robot can reach ``goal_cell`` from ``start``, as :meth:`plan` decides it.
+
+        The follow only ever finds lattice paths the complete search finds too,
+        so the search alone gives the same answer without a potential.
+        """
+        sx, sy, st = start
+        got = self.start_pose(sx, sy, st, (float(goal_cell[1]), float(goal_cell[0])))
+        if isinstance(got, str):
+            return Status.NO_FEASIBLE_POSE, got
+        if distance is not None and not np.isfinite(distance[lattice_cell(*got[1][:2],
+                                                                          self.fp.sub)]):
+            return Status.UNREACHABLE, NOT_CONNECTED
+        found = complete_search(self.cs, got[1], goal_cell, distance)
+        if found.poses is None:
+            return Status.UNREACHABLE, (f"start and goal not connected in the configuration "
+                                        f"space at {self.fp.K} headings and 1/{self.fp.sub}-cell "
+                                        f"positions ({found.expansions:,} lattice poses "
+                                        "searched)")
+        return Status.REACHED, ""
 
     # -- the whole motion ---------------------------------------------------------------
     def plan(self, start: tuple[float, float, float | None], cells: list[tuple[int, int]],

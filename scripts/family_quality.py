@@ -23,7 +23,7 @@ from fluidplan.core.grid import Frame, OccupancyGrid
 from fluidplan.core.problem import Endpoint, Problem
 from fluidplan.gallery import FAMILIES, random_free_cells
 
-METHODS = ("shortest", "sfm", "fdc", "streamline")
+METHODS = ("shortest", "descent", "sfm", "fdc", "streamline")
 
 
 def main(size: int, k: int) -> int:

@@ -45,7 +45,7 @@ __all__ = ["run", "read_scen", "select_problems", "bundled_scen_files", "check_p
            "path_metrics", "BUNDLED"]
 
 BUNDLED = Path(__file__).resolve().parents[2] / "benchmarks" / "movingai"
-METHODS = ("shortest", "sfm", "fdc", "streamline")
+METHODS = ("shortest", "descent", "sfm", "fdc", "streamline")
 LONGEST = 2
 STRATIFIED = 2
 QUICK_FILES = ("arena.map.scen", "den312d.map.scen")

@@ -106,8 +106,9 @@ scenario_option = click.option(
     help="Scenario YAML (version 1): goal, sources, robots, options.")
 planner_option = click.option(
     "--method", type=click.Choice(PLANNERS), default=None,
-    help="Path tracer: shortest (the shortest of the paths along which phi falls, "
-         "Theorem 2; the default), sfm (Eq. 19-21), fdc (SFM + Eq. 22-24), or streamline "
+    help="Path tracer: shortest (the shortest route over all moves, keeping the preferred "
+         "clearance where it can; the default), descent (the shortest of the paths along "
+         "which phi falls, Theorem 2), sfm (Eq. 19-21), fdc (SFM + Eq. 22-24), or streamline "
          "(continuous, any-angle). Default: the scenario's, else shortest.")
 max_memory_option = click.option(
     "--max-memory", "max_memory", type=str, default=None, metavar="SIZE", callback=_size,

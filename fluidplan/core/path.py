@@ -14,9 +14,13 @@ from enum import Enum
 
 import numpy as np
 
+from .grid import wrap_degrees
 from .problem import Robot
 
-__all__ = ["Status", "PlannedPath", "failed_path", "turning_degrees"]
+__all__ = ["Status", "PlannedPath", "failed_path", "turning_degrees", "MOTIONS"]
+
+#: The names of :meth:`PlannedPath.motions`, as ``paths.csv`` writes them.
+MOTIONS = ("start", "move", "turn")
 
 
 class Status(str, Enum):
@@ -78,6 +82,15 @@ class PlannedPath:
     def turning(self) -> float:
         """Total absolute heading change along the path, in degrees (smoothness)."""
         return turning_degrees(self.x, self.y)
+
+    def motions(self) -> np.ndarray:
+        """How the robot reaches each pose: 0 its start, 1 a move, 2 a turn on the spot."""
+        out = np.ones(self.x.size, dtype=np.int8)
+        if out.size:
+            out[0] = 0
+            still = (np.diff(self.x) == 0) & (np.diff(self.y) == 0)
+            out[1:][still & (wrap_degrees(np.diff(self.theta)) != 0)] = 2
+        return out
 
 
 def turning_degrees(x: np.ndarray, y: np.ndarray) -> float:

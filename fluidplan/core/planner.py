@@ -13,6 +13,7 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
+from scipy import ndimage
 
 from ..errors import InputError
 from .collision import min_clearances
@@ -20,7 +21,7 @@ from .grid import cells_of, wrap_degrees
 from .path import PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
-from .shapes.cspace import ConfigurationSpace
+from .shapes.cspace import ConfigurationSpace, centre_distance
 from .shapes.footprint import footprint_clearance
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
 from .shapes.search import distance_to
@@ -29,6 +30,8 @@ from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
     resample,
+    route_costs,
+    route_successor,
     successor_rule,
     tighten,
     walk_cells,
@@ -63,6 +66,7 @@ class Planner:
         self.options = options or PlannerOptions()
         self.speed = speed or SpeedOptions()
         self._fields: dict[int, DescentField] = {}
+        self._routes: dict[int, np.ndarray] = {}
         self._shaped: dict[tuple, tuple] = {}
 
     def field(self, potential: Potential) -> DescentField:
@@ -71,6 +75,21 @@ class Planner:
         if got is None:
             got = self._fields[id(potential)] = DescentField(potential.phi, potential.goal_cells)
         return got
+
+    def route(self, potential: Potential, clearance: np.ndarray) -> np.ndarray:
+        """The successor table of the shortest routes to ``potential``'s sinks over its solved
+        cells, preferring the planner's clearance (``clearance``: each cell's, in cells)."""
+        got = self._routes.get(id(potential))
+        if got is None:
+            field = self.field(potential)
+            cost = route_costs(clearance, self.solution.radius, self.options.clearance)
+            got, _ = route_successor(field.solved, potential.goal_cells, cost)
+            self._routes[id(potential)] = got
+        return got
+
+    def _point_clearance(self) -> np.ndarray:
+        """Each cell centre's distance to the nearest wall, within 0.21 cells (for route costs)."""
+        return centre_distance(self.solution.grid.free) - 0.5
 
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
         """A :class:`PlannedPath` for every robot (grid frame), in order."""
@@ -130,7 +149,9 @@ class Planner:
             ok = [t[3] for t in traced]
         else:
             cells = np.array([rb.cell[0] * w + rb.cell[1] for rb in robots], dtype=np.int64)
-            seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho),
+            route = (self.route(self.solution.point, self._point_clearance())
+                     if method == "shortest" else None)
+            seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho, route),
                                       steps_cap)
             xs = [(s % w).astype(np.float64) for s in seqs]
             ys = [(s // w).astype(np.float64) for s in seqs]
@@ -234,8 +255,9 @@ class Planner:
                                        space.reason or NOT_CONNECTED))
                 continue
             field = self.field(cpot)
+            route = self.route(cpot, ndimage.distance_transform_edt(space.cfree) - 0.5)
             cells, _, ok = walk_cells(field, np.array([r * field.w + c]),
-                                      successor_rule(field, "shortest"),
+                                      successor_rule(field, "shortest", route=route),
                                       4 * int(field.solved.sum()) + 16)
             seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
             goal = seq[-1]

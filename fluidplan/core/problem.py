@@ -17,12 +17,19 @@ from .shapes.shape import Shape
 
 __all__ = [
     "Endpoint", "Robot", "SolverOptions", "PlannerOptions", "SpeedOptions",
-    "Problem", "SOURCE_MODELS", "SOLVERS", "PLANNERS", "check_balance",
+    "Problem", "SOURCE_MODELS", "SOLVERS", "PLANNERS", "check_balance", "default_clearance",
+    "DEFAULT_WORLD_CLEARANCE",
 ]
 
 SOURCE_MODELS = ("point", "distributed")
+#: The clearance (metres) routes prefer in the world frame when none is asked for.  Nav2's
+#: inflation layer spreads cost out to 0.55 m from walls by default; a preference of
+#: 0.3 m beyond the robot's own radius keeps a path off shelves and door frames in open
+#: space (measured against a Nav2-style planner: BENCHMARKS.md) without the long detours
+#: a wider margin costs.  The grid frame has no scale: no preference there.
+DEFAULT_WORLD_CLEARANCE = 0.3
 SOLVERS = ("auto", "multigrid", "mam", "sor", "direct")
-PLANNERS = ("shortest", "sfm", "fdc", "streamline")
+PLANNERS = ("shortest", "descent", "sfm", "fdc", "streamline")
 
 
 @dataclass(frozen=True)
@@ -40,6 +47,11 @@ class Endpoint:
     def cell(self) -> tuple[int, int]:
         """``(row, col)`` of the cell holding the point."""
         return cell_of(self.x, self.y)
+
+
+def default_clearance(frame: Frame) -> float:
+    """The preferred clearance in cells when none is asked for (see DEFAULT_WORLD_CLEARANCE)."""
+    return DEFAULT_WORLD_CLEARANCE / frame.cell_size if frame.kind == "world" else 0.0
 
 
 def check_balance(sources, sinks, *, tol: float = 1e-9) -> None:
@@ -120,6 +132,9 @@ class PlannerOptions:
     #: Largest distance between two poses of a tightened path, in cells (None: no
     #: resampling).  Untightened paths keep the cell-to-cell steps they were traced with.
     spacing: float | None = 1.0
+    #: The clearance (cells) routes keep from walls where the free space allows: a soft
+    #: preference of the ``shortest`` method, never a reason to fail.
+    clearance: float = 0.0
 
     def __post_init__(self) -> None:
         if self.method not in PLANNERS:
@@ -133,6 +148,9 @@ class PlannerOptions:
         if self.spacing is not None and not (math.isfinite(self.spacing) and self.spacing > 0):
             raise InputError("must be a positive number", key="planner.spacing",
                              value=self.spacing)
+        if not (math.isfinite(self.clearance) and self.clearance >= 0):
+            raise InputError("must be a number of at least 0", key="planner.clearance",
+                             value=self.clearance)
 
 
 @dataclass(frozen=True)
@@ -170,8 +188,13 @@ class Problem:
     planner: PlannerOptions = field(default_factory=PlannerOptions)
     speed: SpeedOptions = field(default_factory=SpeedOptions)
     robots: tuple[Robot, ...] = ()
+    #: The radius (cells) of the point robots: they plan as discs that keep it from walls.
+    robot_radius: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.robot_radius) and self.robot_radius >= 0):
+            raise InputError("must be a number of at least 0", key="robot.radius",
+                             value=self.robot_radius)
         if self.source_model not in SOURCE_MODELS:
             raise InputError(f"must be one of {', '.join(SOURCE_MODELS)}",
                              key="source_model", value=self.source_model)

@@ -45,6 +45,8 @@ class Solution:
 
     point: Potential
     shapes: dict[tuple, ShapeSpace] = field(default_factory=dict)
+    #: The point robots' radius (cells): ``point`` is solved where a disc of it fits.
+    radius: float = 0.0
 
     @property
     def grid(self) -> OccupancyGrid:

@@ -18,13 +18,17 @@ import math
 import numpy as np
 
 from ..core.grid import Frame, wrap_degrees
+from ..core.path import MOTIONS
 from ._csvfmt import fixed_columns, join_columns, text_column
 from .atomic import atomic_write
 
-__all__ = ["PATH_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv", "write_summary_csv",
-           "summary_rows", "paths_csv_bytes", "read_paths_csv"]
+__all__ = ["PATH_COLUMNS", "WRITTEN_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv",
+           "write_summary_csv", "summary_rows", "paths_csv_bytes", "read_paths_csv"]
 
 PATH_COLUMNS = ("path_id", "step", "x", "y", "theta", "col", "row", "phi", "speed", "time")
+#: What paths.csv writes: SPEC's columns, then how the robot reaches each pose (start,
+#: move, or turn: a rotation on the spot).  A reader needs only the first ones.
+WRITTEN_COLUMNS = PATH_COLUMNS + ("motion",)
 SUMMARY_COLUMNS = ("path_id", "status", "steps", "length", "min_clearance", "start_x",
                    "start_y", "goal_x", "goal_y", "seconds", "reason")
 
@@ -39,7 +43,7 @@ def _xy_decimals(frame: Frame) -> int:
 
 def paths_csv_bytes(paths, frame: Frame) -> bytes:
     """The bytes of ``paths.csv`` for the reached paths (vectorised formatting)."""
-    header = (",".join(PATH_COLUMNS) + "\n").encode()
+    header = (",".join(WRITTEN_COLUMNS) + "\n").encode()
     done = [p for p in paths if p.reached and p.x.size]
     if not done:
         return header
@@ -62,8 +66,10 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
         specs += [(x, xy), (y, xy)]
     step_b, col_b, row_b, theta_b, phi_b, speed_b, tm_b, *xy_b = fixed_columns(specs)
     x_b, y_b = xy_b if xy_b else (col_b, row_b)
+    labels = text_column(list(MOTIONS), [1] * len(MOTIONS))
+    motion_b = labels[np.concatenate([p.motions() for p in done])]
     cols = [text_column([_csv_field(p.name) for p in done], counts),
-            step_b, x_b, y_b, theta_b, col_b, row_b, phi_b, speed_b, tm_b]
+            step_b, x_b, y_b, theta_b, col_b, row_b, phi_b, speed_b, tm_b, motion_b]
     return header + join_columns(cols)
 
 

@@ -26,6 +26,7 @@ from ..core.problem import (
     SolverOptions,
     SpeedOptions,
     check_balance,
+    default_clearance,
 )
 from ..errors import InputError, MapError, ScenarioError
 from .maps import MAP_MODES, LoadedMap, OccupancyOptions, load_map
@@ -35,10 +36,11 @@ from .yaml_lines import YamlDoc, load_yaml
 __all__ = ["Scenario", "load_scenario", "check_point_on_map"]
 
 TOP_KEYS = ("version", "map", "frame", "resolution", "origin", "occupancy", "goal", "sinks",
-            "sources", "source_model", "solver", "planner", "speed", "robots", "starts")
+            "sources", "source_model", "solver", "planner", "speed", "robots", "starts", "robot")
 OCCUPANCY_KEYS = ("negate", "occupied_thresh", "free_thresh", "unknown", "mode")
 SOLVER_KEYS = ("method", "tol", "omega", "max_iter", "levels", "stop", "mu")
-PLANNER_KEYS = ("method", "rho", "tighten", "max_steps")
+PLANNER_KEYS = ("method", "rho", "tighten", "max_steps", "clearance", "spacing")
+ROBOT_DEFAULT_KEYS = ("radius",)
 SPEED_KEYS = ("alpha", "min", "max", "accel")
 ROBOT_KEYS = ("name", "start", "shape")
 ENDPOINT_KEYS = ("at", "rate")
@@ -302,11 +304,12 @@ def _build(rd: _Reader, cls, section: str, kw: dict):
         raise rd.fail(exc.message, key, exc.value if exc.has_value else ...) from None
 
 
-def _options(rd: _Reader, data: dict):
+def _options(rd: _Reader, data: dict, frame: Frame):
     """The ``solver:``, ``planner:`` and ``speed:`` sections.
 
     The reader checks types (and that each section is a mapping); the limits of
     every value belong to the option classes of :mod:`fluidplan.core.problem`.
+    Lengths are in frame units here and in cells there.
     """
     solver = rd.mapping(_section(rd, data, "solver"), ("solver",), SOLVER_KEYS)
     kw: dict[str, Any] = {}
@@ -332,6 +335,10 @@ def _options(rd: _Reader, data: dict):
     if "max_steps" in planner:
         kw["max_steps"] = rd.number(planner["max_steps"], ("planner", "max_steps"),
                                     integer=True)
+    for k in ("clearance", "spacing"):
+        if k in planner:
+            kw[k] = rd.number(planner[k], ("planner", k)) / frame.cell_size
+    kw.setdefault("clearance", default_clearance(frame))
     planner_opts = _build(rd, PlannerOptions, "planner", kw)
 
     speed = rd.mapping(_section(rd, data, "speed"), ("speed",), SPEED_KEYS)
@@ -419,7 +426,11 @@ def load_scenario(path: str | Path) -> Scenario:
         except InputError as exc:
             raise rd.fail(exc.message, ("sources",)) from None
 
-    solver_opts, planner_opts, speed_opts = _options(rd, data)
+    solver_opts, planner_opts, speed_opts = _options(rd, data, frame)
+    robot = rd.mapping(_section(rd, data, "robot"), ("robot",), ROBOT_DEFAULT_KEYS)
+    radius = 0.0
+    if "radius" in robot:
+        radius = rd.number(robot["radius"], ("robot", "radius"), lo=0.0) / frame.cell_size
     robots = _robots(rd, data, grid, frame)
 
     starts: tuple[Robot, ...] = ()
@@ -438,7 +449,7 @@ def load_scenario(path: str | Path) -> Scenario:
     try:
         problem = Problem(grid=grid, frame=frame, sinks=tuple(sinks), sources=tuple(sources),
                           source_model=model, solver=solver_opts, planner=planner_opts,
-                          speed=speed_opts, robots=tuple(robots))
+                          speed=speed_opts, robots=tuple(robots), robot_radius=radius)
     except InputError as exc:
         raise rd.fail(exc.message, tuple((exc.key or "").split(".")) if exc.key else ()) \
             from None

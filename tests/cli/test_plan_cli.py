@@ -40,7 +40,10 @@ def test_plan_reuse_all_reached(cli, potential, tmp_path):
     assert r.code == 0, r.err
     rows = read_csv(tmp_path / "o" / "paths.csv")
     assert list(rows[0]) == ["path_id", "step", "x", "y", "theta", "col", "row", "phi", "speed",
-                             "time"]
+                             "time", "motion"]
+    for name in ("start1", "start2"):
+        motion = [r["motion"] for r in rows if r["path_id"] == name]
+        assert motion[0] == "start" and set(motion[1:]) == {"move"}
     summary = read_csv(tmp_path / "o" / "summary.csv")
     assert [s["status"] for s in summary] == ["reached", "reached"]
     for name in ("start1", "start2"):

@@ -16,7 +16,7 @@ from tests.builders import robots_at, solved_on
 from tests.helpers import check_path, octile_distances
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "movingai"
-METHODS = ("shortest", "sfm", "fdc", "streamline")
+METHODS = ("shortest", "descent", "sfm", "fdc", "streamline")
 
 
 def test_point_model_dead_ends_are_escaped_not_stuck():

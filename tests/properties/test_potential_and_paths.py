@@ -36,7 +36,7 @@ from fluidplan.core.solution import Solution
 from tests.builders import solved_on
 from tests.helpers import check_path, largest_component
 
-METHODS = ("shortest", "sfm", "fdc", "streamline")
+METHODS = ("shortest", "descent", "sfm", "fdc", "streamline")
 SETTINGS = settings(max_examples=40, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
 #: The long run (``-m slow``): many more and larger maps.

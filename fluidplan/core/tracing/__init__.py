@@ -3,15 +3,17 @@
 ``field``       φ, its masks, SFM (Eq. 19-21) and shortest-descent (Theorem 2) successors,
                 the flat-region escape (Property 2)
 ``fdc``         the Flow Direction Correction, Eq. (22)-(24)
+``route``       the shortest route over all moves, preferring clearance (the default)
 ``walk``        cell-to-cell walks of many starts at once
 ``streamline``  the continuous flow ``-∇φ``, with SFM fallback
 ``tighten``     pulling paths taut inside their corridor, pose spacing
 """
 
 from .field import DescentField
+from .route import route_costs, route_successor
 from .streamline import walk_streamlines
 from .tighten import resample, tighten
 from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
-           "tighten", "resample"]
+           "tighten", "resample", "route_costs", "route_successor"]

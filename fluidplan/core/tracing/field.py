@@ -5,7 +5,7 @@ SFM (Eq. 19-21): from ``P`` step to the 8-neighbour ``N`` maximising
 diagonal moves.  SFM is memoryless, so its successor of every cell is computed
 once, vectorised, and all starts walk the pointer field together.
 
-Shortest descent (Theorem 2): every path along which φ falls (Property 4, the
+Shortest descent (``descent``, Theorem 2): every path along which φ falls (Property 4, the
 set Υ) loses the same potential, so "the shortest path in Υ is the one that
 uses fewest steps"; the seed approximates it with SFM/FDC because searching Υ
 "is not economical".  Υ is a DAG, so one Dijkstra from the sink over the

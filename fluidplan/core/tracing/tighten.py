@@ -12,8 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..collision import BlockedFeatures, segments_valid
+from ..grid import wrap_degrees
 
-__all__ = ["tighten", "resample"]
+__all__ = ["tighten", "resample", "resample_poses"]
 
 
 def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarray]
@@ -84,3 +85,28 @@ def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
     ox = x[base] + t * (x[base + 1] - x[base])
     oy = y[base] + t * (y[base + 1] - y[base])
     return np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]])
+
+
+def resample_poses(x: np.ndarray, y: np.ndarray, theta: np.ndarray, spacing: float,
+                   radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Poses of a shaped path no farther apart than ``spacing``, the poses given kept.
+
+    Between two poses the position moves on the straight segment and the
+    heading turns the short way round, in proportion, as the motion was
+    verified; a turn on the spot is split so that no point of the robot
+    (``radius`` from its origin) travels more than ``spacing`` between poses.
+    """
+    if x.size < 2:
+        return x, y, theta
+    ds = np.hypot(np.diff(x), np.diff(y))
+    dth = wrap_degrees(np.diff(theta))
+    arc = np.radians(np.abs(dth)) * radius
+    n = np.maximum(np.ceil(np.maximum(ds, arc) / spacing - 1e-9).astype(np.int64), 1)
+    base = np.repeat(np.arange(ds.size), n)
+    first = np.cumsum(n) - n
+    t = (np.arange(base.size) - first[base]) / n[base]
+    ox = x[base] + t * (x[base + 1] - x[base])
+    oy = y[base] + t * (y[base + 1] - y[base])
+    oth = theta[base] + t * dth[base]
+    return (np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]]),
+            np.concatenate([oth, theta[-1:]]))

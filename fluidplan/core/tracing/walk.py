@@ -1,9 +1,10 @@
 """Walking cell to cell down a potential, many starts at once.
 
 A method is a *successor rule*: given the cells the walkers stand on, the cell
-each steps to next (``-1`` where the rule has none).  ``sfm`` and ``shortest``
-are tables computed once for every cell (:class:`~.field.DescentField`);
-``fdc`` is computed for the cells visited and kept.  Where a rule has no
+each steps to next (``-1`` where the rule has none).  ``sfm`` and ``descent``
+are tables computed once for every cell (:class:`~.field.DescentField`), as is
+``shortest`` (:mod:`.route`, given as ``route``); ``fdc`` is computed for the
+cells visited and kept.  Where a rule has no
 successor, the seed's escape (Property 2) routes the walker to the nearest
 lower cell; the route is spliced into its path.
 """
@@ -20,19 +21,24 @@ from .field import DescentField
 __all__ = ["CELL_METHODS", "successor_rule", "walk_cells", "splice"]
 
 #: The methods that walk from cell centre to cell centre.
-CELL_METHODS = ("sfm", "fdc", "shortest")
+CELL_METHODS = ("sfm", "fdc", "descent", "shortest")
 
 SuccessorRule = Callable[[np.ndarray], np.ndarray]
 
 
-def successor_rule(field: DescentField, method: str, rho: float = 3.0) -> SuccessorRule:
+def successor_rule(field: DescentField, method: str, rho: float = 3.0,
+                   route: np.ndarray | None = None) -> SuccessorRule:
     """The next cell of each cell in an array of flat indices, by ``method``."""
     if method == "sfm":
         table = field.sfm_successor
         return lambda cur: table[cur]
-    if method == "shortest":
+    if method == "descent":
         table = field.shortest_successor
         return lambda cur: table[cur]
+    if method == "shortest":
+        if route is None:
+            raise ValueError("the shortest route needs its successor table")
+        return lambda cur: route[cur]
     if method == "fdc":
         cache = np.full(field.h * field.w, -2, dtype=np.int64)   # -2: not computed yet
 

@@ -57,7 +57,7 @@ def test_shortest_descent_takes_the_fewest_steps_theorem_2():
                     [4.0, 2.8, 2.6]])
     f = DescentField(phi, [(0, 2)])
     assert f.shortest_successor[2 * 3 + 0] in (1 * 3 + 1,)        # NE onto (1, 1)
-    cells, ok = walk(f, (2, 0), "shortest")
+    cells, ok = walk(f, (2, 0), "descent")
     assert ok and cells == [(2, 0), (1, 1), (0, 2)]
     np.testing.assert_allclose(f.descent_length[2 * 3 + 0], 2 * math.sqrt(2))
 
@@ -95,3 +95,25 @@ def test_interpolation_is_bilinear_on_solved_cells_only():
     # (0.5, 0): halfway between 0 and 1; (0, 0.5): halfway between 0 and 2; (0.25, 0.25):
     # weights 9/16, 3/16, 3/16 on 0, 1, 2 (the NaN corner gets none), renormalised by 15/16
     np.testing.assert_allclose(got, [0.5, 1.0, (3 / 16 + 6 / 16) / (15 / 16)])
+
+
+def test_the_shortest_route_goes_round_the_short_way_where_the_descent_does_not():
+    """A route over every move, not only the ones phi falls along (tracing.route)."""
+    from fluidplan.core.tracing import route_successor
+
+    # a 9 x 9 room, the sink at the top, a wall across the middle with a gap at each end; the
+    # start sits just left of the centre below the wall: the left gap is the shorter way
+    free = np.ones((9, 9), bool)
+    free[4, 1:8] = False
+    succ, cost = route_successor(free, [(0, 4)])
+    w = 9
+    cells = [(7, 3)]
+    while succ[cells[-1][0] * w + cells[-1][1]] >= 0:
+        cells.append(divmod(int(succ[cells[-1][0] * w + cells[-1][1]]), w))
+    assert cells[-1] == (0, 4)
+    assert all(c <= 4 for _, c in cells)                   # never right of the centre
+    assert (4, 0) in cells                                  # through the left gap
+    # the octile length by hand: two diagonals to (5, 1); the corner of the wall forbids the
+    # diagonals into and out of the gap (4, 0), so three axis steps to (3, 0); three
+    # diagonals to (0, 3) and one step to the sink: 5 sqrt(2) + 4
+    assert abs(cost[7 * w + 3] - (5 * np.sqrt(2) + 4)) < 1e-12

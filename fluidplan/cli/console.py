@@ -52,7 +52,18 @@ def isatty(stream) -> bool:
         return False
 
 
-def emit_json(doc) -> None:
+#: The version of every ``--json`` document's layout (SPEC.md, Version 2 additions).
+SCHEMA_VERSION = 2
+
+
+def emit_json(doc: dict) -> None:
+    """One JSON document on stdout, with its ``schema_version`` and ``angle_unit``.
+
+    The angle unit follows the document's ``frame``: radians in the world frame
+    (REP-103), degrees in the grid frame.
+    """
+    doc = {"schema_version": SCHEMA_VERSION,
+           "angle_unit": "radians" if doc.get("frame") == "world" else "degrees", **doc}
     click.echo(json.dumps(doc, sort_keys=True, indent=2, allow_nan=False, default=_default))
 
 

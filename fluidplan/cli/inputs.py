@@ -18,7 +18,7 @@ __all__ = ["resolve_problem", "refuse_overwrite_inputs", "collect_starts",
 
 
 def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=None,
-                    tol=None) -> tuple[Problem, Scenario | None, Path]:
+                    tol=None, robot_radius=None) -> tuple[Problem, Scenario | None, Path]:
     """The problem of ``solve``: a map and/or a scenario, a goal ``(x, y)``, solver options."""
     scenario = None
     if scenario_arg is not None:
@@ -62,7 +62,28 @@ def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=No
                              value=exc.value if exc.has_value else None) from None
     if source_model is not None:
         problem = replace(problem, source_model=source_model)
+    if robot_radius is not None:
+        problem = replace(problem, robot_radius=robot_radius / problem.frame.cell_size)
     return problem, scenario, Path(map_path)
+
+
+def check_radius(solution: Solution, frame, robot_radius, scenario, potential_path,
+                 scenario_path) -> None:
+    """A radius asked for (``--robot-radius``, or the scenario's) must be the one solved for:
+    ``plan --reuse`` never solves."""
+    want = None
+    if robot_radius is not None:
+        want, where = robot_radius / frame.cell_size, "--robot-radius"
+    elif scenario is not None:
+        want, where = scenario.problem.robot_radius, "robot.radius"
+    if want is None or abs(want - solution.radius) <= 1e-9 * max(1.0, want):
+        return
+    have = solution.radius * frame.cell_size
+    scen = f" -s {scenario_path}" if scenario_path else ""
+    raise InputError(f"{where} is {want * frame.cell_size:g} but the potential was solved for "
+                     f"robot radius {have:g}; solve for it with: fluidplan solve{scen} "
+                     f"--robot-radius {want * frame.cell_size:g} -o {potential_path}",
+                     path=potential_path)
 
 
 def _text(point) -> str:

@@ -10,6 +10,7 @@ option's name.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import click
 
@@ -19,6 +20,7 @@ from ..io.starts_csv import MAX_COORDINATE
 
 __all__ = ["debug_option", "json_option", "quiet_option", "scenario_option", "solver_options",
            "planner_option", "max_memory_option", "goal_option", "start_option",
+           "robot_radius_option", "clearance_option", "spacing_option", "planner_overrides",
            "parse_point", "parse_size"]
 
 
@@ -120,6 +122,43 @@ goal_option = click.option(
 start_option = click.option(
     "--start", "start_args", multiple=True, metavar="X,Y[,THETA]", callback=_starts,
     help="A start in the map's frame; repeatable.")
+
+
+def _length(option):
+    def check(ctx, param, value):
+        if value is None:
+            return None
+        if not (math.isfinite(value) and value >= 0):
+            raise click.BadParameter(f"must be a length of at least 0 (got {value!r})",
+                                     param_hint=option)
+        return value
+    return check
+
+
+robot_radius_option = click.option(
+    "--robot-radius", type=float, default=None, metavar="R", callback=_length("--robot-radius"),
+    help="Plan point starts as discs of radius R (map units: metres on a ROS map): paths "
+         "keep R from every wall. Default: the scenario's robot.radius, else 0.")
+clearance_option = click.option(
+    "--clearance", type=float, default=None, metavar="C", callback=_length("--clearance"),
+    help="Keep C (map units) from walls where the free space allows, as much as it allows "
+         "elsewhere; never a reason to fail. Default: the scenario's planner.clearance, "
+         "else 0.3 m on a world-frame map and 0 on a grid.")
+spacing_option = click.option(
+    "--spacing", type=float, default=None, metavar="D", callback=_length("--spacing"),
+    help="Poses at most D apart along every path (map units). Default: one cell.")
+
+
+def planner_overrides(planner, frame, *, clearance=None, spacing=None):
+    """``planner`` with the command line's ``--clearance`` and ``--spacing`` (frame units)."""
+    kw = {}
+    if clearance is not None:
+        kw["clearance"] = clearance / frame.cell_size
+    if spacing is not None:
+        if spacing <= 0:
+            raise click.BadParameter("must be a positive length", param_hint="--spacing")
+        kw["spacing"] = spacing / frame.cell_size
+    return replace(planner, **kw) if kw else planner
 
 
 def solver_options(f):

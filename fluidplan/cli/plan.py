@@ -9,13 +9,21 @@ import click
 
 from ..errors import InputError
 from ..io.atomic import output_batch, preflight_outputs
-from .inputs import collect_starts, refuse_overwrite_inputs, solution_and_scenario
+from .inputs import (
+    check_radius,
+    collect_starts,
+    refuse_overwrite_inputs,
+    solution_and_scenario,
+)
 from .options import (
+    clearance_option,
     debug_option,
     json_option,
     planner_option,
     quiet_option,
+    robot_radius_option,
     scenario_option,
+    spacing_option,
     start_option,
 )
 from .planning import PlanReport, plan_robots, planner_options, write_plan_files
@@ -37,6 +45,9 @@ Examples:
 @click.option("--starts", "starts_file", type=click.Path(dir_okay=False, path_type=str),
               default=None, help="CSV of starts with a header: x,y[,theta][,name].")
 @planner_option
+@robot_radius_option
+@clearance_option
+@spacing_option
 @click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
               default="out", show_default=True,
               help="Folder for paths.csv and summary.csv.")
@@ -45,8 +56,8 @@ Examples:
 @json_option
 @quiet_option
 @debug_option
-def command(potential_path, scenario, start_args, starts_file, method, outdir, overlay, as_json,
-            quiet):
+def command(potential_path, scenario, start_args, starts_file, method, robot_radius, clearance,
+            spacing, outdir, overlay, as_json, quiet):
     """Trace a path from every start down a saved potential, without solving again.
 
     Starts come from --start, --starts and the scenario's robots and starts.
@@ -55,6 +66,7 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
     """
     t0 = time.perf_counter()
     solution, scen, frame = solution_and_scenario(potential_path, scenario)
+    check_radius(solution, frame, robot_radius, scen, potential_path, scenario)
     starts = collect_starts(frame, scen, start_args, starts_file)
     if not starts:
         raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "
@@ -63,7 +75,7 @@ def command(potential_path, scenario, start_args, starts_file, method, outdir, o
     targets = [out / "paths.csv", out / "summary.csv", overlay]
     refuse_overwrite_inputs(targets, [potential_path, scenario, starts_file])
     preflight_outputs(targets)
-    planner, speed = planner_options(scen, method)
+    planner, speed = planner_options(scen, method, frame, clearance=clearance, spacing=spacing)
     paths = plan_robots(solution, starts, planner, speed, potential_path=potential_path,
                         scenario_path=scenario)
     with output_batch():    # all of paths.csv, summary.csv and the overlay, or none

@@ -10,12 +10,13 @@ import click
 
 from ..core.path import PlannedPath, Status
 from ..core.planner import MissingShapeError, Planner
-from ..core.problem import PlannerOptions, SpeedOptions
+from ..core.problem import PlannerOptions, SpeedOptions, default_clearance
 from ..core.solution import Solution
 from ..errors import InputError
 from ..io.paths_csv import write_paths_csv, write_summary_csv
 from .console import emit_json
 from .exitcodes import ExitCode
+from .options import planner_overrides
 
 __all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport", "WARNINGS"]
 
@@ -23,13 +24,19 @@ __all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport", "
 WARNINGS = 20
 
 
-def planner_options(scenario, method: str | None) -> tuple[PlannerOptions, SpeedOptions]:
-    """The scenario's planner and speed options (or the defaults), ``--method`` applied."""
-    planner = scenario.problem.planner if scenario is not None else PlannerOptions()
-    speed = scenario.problem.speed if scenario is not None else SpeedOptions()
+
+def planner_options(scenario, method: str | None, frame, *, clearance=None, spacing=None
+                    ) -> tuple[PlannerOptions, SpeedOptions]:
+    """The scenario's planner and speed options (or the frame's defaults), with the command
+    line's ``--method``, ``--clearance`` and ``--spacing`` (frame units)."""
+    if scenario is not None:
+        planner, speed = scenario.problem.planner, scenario.problem.speed
+    else:
+        planner = PlannerOptions(clearance=default_clearance(frame))
+        speed = SpeedOptions()
     if method is not None:
         planner = replace(planner, method=method)
-    return planner, speed
+    return planner_overrides(planner, frame, clearance=clearance, spacing=spacing), speed
 
 
 def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: SpeedOptions, *,
@@ -83,10 +90,14 @@ class PlanReport:
     def emit(self, *, as_json: bool, quiet: bool, t0: float) -> int:
         """Print the summary (or the JSON document) and the warnings; return the exit code."""
         if as_json:
+            counts: dict[str, int] = {}
+            for p in self.paths:
+                counts[str(p.status)] = counts.get(str(p.status), 0) + 1
             emit_json({"method": self.planner.method, "tighten": self.planner.tighten,
+                       "clearance": self.planner.clearance * self.frame.cell_size,
                        "paths": self.rows, "reached": self.reached, "total": len(self.paths),
-                       "outputs": self.outputs, "frame": self.frame.kind,
-                       "seconds": time.perf_counter() - t0})
+                       "counts": counts, "outputs": self.outputs, "frame": self.frame.kind,
+                       "compute_seconds": time.perf_counter() - t0})
         elif not quiet:
             counts: dict[str, int] = {}
             for p in self.paths:

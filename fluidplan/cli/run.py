@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import click
@@ -13,7 +14,15 @@ from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
 from .console import Progress
 from .inputs import refuse_overwrite_inputs
-from .options import debug_option, json_option, max_memory_option, quiet_option
+from .options import (
+    clearance_option,
+    debug_option,
+    json_option,
+    max_memory_option,
+    quiet_option,
+    robot_radius_option,
+    spacing_option,
+)
 from .planning import PlanReport, plan_robots, planner_options, write_plan_files
 from .resources import guard_memory
 
@@ -29,11 +38,14 @@ Examples:
 @click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
               default="out", show_default=True,
               help="Folder for potential.npz, paths.csv, summary.csv and overlay.png.")
+@robot_radius_option
+@clearance_option
+@spacing_option
 @max_memory_option
 @json_option
 @quiet_option
 @debug_option
-def command(scenario, outdir, max_memory, as_json, quiet):
+def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_json, quiet):
     """Solve the scenario's potential, plan every robot and start, draw the overlay.
 
     Writes OUTDIR/potential.npz, paths.csv, summary.csv and overlay.png.  Exit 0
@@ -50,6 +62,8 @@ def command(scenario, outdir, max_memory, as_json, quiet):
     refuse_overwrite_inputs(targets, [scenario, scen.map.path, scen.starts_path])
     preflight_outputs(targets)
     problem = scen.problem
+    if robot_radius is not None:
+        problem = replace(problem, robot_radius=robot_radius / scen.frame.cell_size)
     guard_memory(problem, max_memory)
     progress = Progress("solving", quiet=quiet or as_json)
     try:
@@ -60,7 +74,8 @@ def command(scenario, outdir, max_memory, as_json, quiet):
         raise exc.at(path=scen.map.path) from None
     finally:
         progress.done()
-    planner, speed = planner_options(scen, None)
+    planner, speed = planner_options(scen, None, scen.frame, clearance=clearance,
+                                     spacing=spacing)
     paths = plan_robots(solution, starts, planner, speed)
     with output_batch():    # the four outputs of a run are committed together, or none
         save_solution(out / "potential.npz", solution, map_path=scen.map.path)

@@ -17,6 +17,7 @@ from .options import (
     json_option,
     max_memory_option,
     quiet_option,
+    robot_radius_option,
     scenario_option,
     solver_options,
 )
@@ -38,12 +39,13 @@ Examples:
               default="potential.npz", show_default=True, help="Where to write the potential.")
 @goal_option
 @solver_options
+@robot_radius_option
 @max_memory_option
 @json_option
 @quiet_option
 @debug_option
-def command(map_path, scenario, output, goal, solver, source_model, tol, max_memory, as_json,
-            quiet):
+def command(map_path, scenario, output, goal, solver, source_model, tol, robot_radius,
+            max_memory, as_json, quiet):
     """Solve the fluid potential of MAP once and save it to potential.npz.
 
     MAP is an image (PNG, PGM, ...), a ROS map_server YAML or a MovingAI .map.
@@ -51,7 +53,8 @@ def command(map_path, scenario, output, goal, solver, source_model, tol, max_mem
     emits (source model "distributed"), so the potential serves any start.
     """
     problem, scen, map_file = resolve_problem(map_path, scenario, goal,
-                                              source_model=source_model, solver=solver, tol=tol)
+                                              source_model=source_model, solver=solver, tol=tol,
+                                              robot_radius=robot_radius)
     refuse_overwrite_inputs([output], [map_file, scenario, map_path])
     preflight_outputs([output])
     guard_memory(problem, max_memory)

@@ -200,6 +200,11 @@ class Frame:
     def yaw_degrees(self) -> float:
         return math.degrees(self.origin[2]) if self.kind == "world" else 0.0
 
+    @property
+    def angle_unit(self) -> str:
+        """``"radians"`` in the world frame (ROS, REP-103), ``"degrees"`` in the grid frame."""
+        return "radians" if self.kind == "world" else "degrees"
+
     def to_grid(self, x, y):
         """Frame coordinates -> continuous grid coordinates ``(col, row)``."""
         x = np.asarray(x, dtype=np.float64)
@@ -229,11 +234,21 @@ class Frame:
         return ox + c * lx - s * ly, oy + s * lx + c * ly
 
     def theta_to_grid(self, theta):
-        """Heading in this frame (degrees) -> heading in the grid frame (degrees)."""
-        return np.asarray(theta, dtype=np.float64) - self.yaw_degrees
+        """Heading in this frame (its :attr:`angle_unit`) -> grid frame degrees.
+
+        Both count counter-clockwise: from +x in the world frame, as seen on the
+        screen in the grid frame; the map's yaw is the difference.
+        """
+        theta = np.asarray(theta, dtype=np.float64)
+        if self.kind == "world":
+            theta = np.degrees(theta)
+        return theta - self.yaw_degrees
 
     def theta_from_grid(self, theta):
-        return np.asarray(theta, dtype=np.float64) + self.yaw_degrees
+        """Grid frame degrees -> heading in this frame, wrapped to ``[-180, 180)`` degrees or
+        ``[-π, π)`` radians."""
+        deg = wrap_degrees(np.asarray(theta, dtype=np.float64) + self.yaw_degrees)
+        return np.radians(deg) if self.kind == "world" else deg
 
     def length_from_grid(self, cells):
         """A length in cells -> a length in frame units."""

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ..core.grid import Frame, wrap_degrees
+from ..core.grid import Frame
 from ..core.path import MOTIONS
 from ._csvfmt import fixed_columns, join_columns, text_column
 from .atomic import atomic_write
@@ -52,7 +52,7 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     row = np.concatenate([p.y for p in done])
     x, y = frame.from_grid(col, row)
     theta = frame.theta_from_grid(np.concatenate([p.theta for p in done]))
-    theta = wrap_degrees(theta)
+    theta_dec = 3 if frame.angle_unit == "degrees" else 6
     phi = np.concatenate([p.phi for p in done])
     speed = np.concatenate([p.speed for p in done])
     tm = np.concatenate([p.time for p in done])
@@ -61,7 +61,8 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
     xy = _xy_decimals(frame)
     same_xy = frame.kind == "grid" and xy == 3   # the grid frame *is* col, row: format once
-    specs = [(step, 0), (col, 3), (row, 3), (theta, 3), (phi, phi_dec), (speed, 6), (tm, 4)]
+    specs = [(step, 0), (col, 3), (row, 3), (theta, theta_dec), (phi, phi_dec), (speed, 6),
+             (tm, 4)]
     if not same_xy:
         specs += [(x, xy), (y, xy)]
     step_b, col_b, row_b, theta_b, phi_b, speed_b, tm_b, *xy_b = fixed_columns(specs)

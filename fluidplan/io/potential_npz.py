@@ -80,6 +80,7 @@ def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None) 
         "map_sha256": g.sha256,
         "shape": [g.height, g.width],
         "frame": frame.kind,
+        "angle_unit": frame.angle_unit,
         "resolution": g.resolution,
         "origin": list(g.origin),
         "unknown": "free" if g.unknown_is_free else "obstacle",

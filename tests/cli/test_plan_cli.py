@@ -594,3 +594,33 @@ def test_many_unreached_starts_are_counted_not_listed(cli, room, room_potential)
     assert lines[-1] == ("fluidplan: warning: ... and 10 more that did not reach their goal "
                          "(summary.csv gives each reason)")
     assert len(read_csv(folder / "o" / "summary.csv")) == 31
+
+
+def test_world_frame_angles_are_radians_in_and_out(cli, tmp_path):
+    """REP-103: on a ROS map every angle is radians, counter-clockwise from +x.
+
+    Each pose after the first faces along the step that reaches it: its theta
+    is recomputed here from the world x, y columns with atan2, independently
+    of the planner's grid-frame headings.  The first pose keeps the start's.
+    """
+    import math
+    from pathlib import Path
+
+    ros = Path(__file__).resolve().parents[1] / "fixtures" / "rosmaps" / "depot" / "depot.yaml"
+    pot = tmp_path / "p.npz"
+    assert cli("solve", ros, "--goal", "25,5", "-o", pot, "-q").code == 0
+    r = cli("plan", "--reuse", pot, "--start", "3,3,1.25", "--clearance", "0", "-o",
+            tmp_path / "o", "--json")
+    assert r.code == 0, r.err
+    doc = json.loads(r.out)
+    assert doc["angle_unit"] == "radians" and doc["frame"] == "world"
+    rows = read_csv(tmp_path / "o" / "paths.csv")
+    x = np.array([float(r["x"]) for r in rows])
+    y = np.array([float(r["y"]) for r in rows])
+    th = np.array([float(r["theta"]) for r in rows])
+    assert abs(th[0] - 1.25) < 1e-6
+    step = np.hypot(np.diff(x), np.diff(y)) > 1e-9
+    want = np.arctan2(np.diff(y), np.diff(x))[step]
+    got = th[1:][step]
+    assert np.all(np.abs(np.angle(np.exp(1j * (got - want)))) < 2e-3)
+    assert np.all((th >= -math.pi) & (th < math.pi))

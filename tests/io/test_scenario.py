@@ -237,7 +237,9 @@ def test_check_json_is_what_the_api_reads(room, capsys):
     assert e.value.code == 0
     doc = json.loads(capsys.readouterr().out)
     scen = fluidplan.load_scenario(path)
-    assert doc == fluidplan.check_scenario(scen)
+    assert {k: v for k, v in doc.items() if k not in ("schema_version", "angle_unit")} == \
+        fluidplan.check_scenario(scen)
+    assert (doc["schema_version"], doc["angle_unit"]) == (2, "degrees")
     assert [s["name"] for s in doc["starts"]] == ["a", "b"]
     assert [s["at"] for s in doc["starts"]] == [[r.x, r.y] for r in scen.problem.robots]
     assert [g["at"] for g in doc["goals"]] == [[s.x, s.y] for s in scen.problem.sinks]

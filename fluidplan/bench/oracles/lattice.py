@@ -3,8 +3,8 @@
 The lattice is the grid upsampled by ``k`` (points ``(-1/2 + i/k, -1/2 + j/k)``,
 ``k`` even so that cell centres, edges and corners are lattice points), with
 every primitive offset ``(di, dj)``, ``gcd(|di|, |dj|) = 1``, of length up to
-``radius`` lattice steps as an edge ("16/32/48-connected" for radius 2/3/5
-...).  ``s`` and ``g`` join the lattice points within ``radius / k`` of them.
+``radius`` lattice steps as an edge (8-, 16-, 32-, 48-, 72-connected for
+radius 2, 3, 4, 5, 6).  ``s`` and ``g`` join the lattice points within ``radius / k`` of them.
 
 Validity (the geometry of :mod:`.clearance`):
 

@@ -48,14 +48,26 @@ Search
     A* with the Euclidean heuristic (consistent) over the *reduced*
     visibility graph: an edge is a candidate only when its line is tangent
     to the obstacle at both ends (both boundary neighbours of the node lie on
-    one side of it; always true at ``s`` and ``g``).  Edges are evaluated
-    lazily: expanding ``u`` gives every node a tentative parent without a
-    check; when a node comes to the top of the queue its edge is checked
-    and, if blocked, the node is re-parented to the best *closed* node that
-    sees it (candidates checked in batches, cheapest first) and queued again.
-    A node closes only with a checked edge, so the first time ``g`` closes its
-    length is optimal for the graph.  Only nodes in the 4-connected free
-    region of ``s`` take part (a necessary condition for connection at any c).
+    one side of it; always true at ``s`` and ``g``).  Edge checks are lazy in
+    two ways.  By default (``eager=True``) the edges out of a node are
+    checked only when that node is expanded, all of them in one vectorised
+    call that walks each edge row by row from its origin in growing slices and
+    drops it at its first blocked row, so a blocked edge costs a few rows, not
+    its length.  With ``eager=False`` it is classic lazy A*: expanding ``u``
+    gives every node a tentative parent without a check; a node's edge is
+    checked when it reaches the top of the queue and, if blocked, the node is
+    re-parented to the best *closed* node that sees it and queued again.  A
+    node closes only with a checked edge, so the first time ``g`` closes its
+    length is optimal for the graph, in both modes.  (On a Willow Garage
+    query the first mode took 1.2 s, the second 13.7 s: there, most queued
+    tentative edges are blocked and their re-parenting scans the closed set.)
+    Only nodes in the 4-connected free region of ``s`` take part (a necessary
+    condition for connection at any c).
+
+Cost: every expansion touches every node of the region (numpy), so a query
+costs ``O(expanded x nodes)`` plus the rows walked.  At c > 0 there are up to
+``m + 1`` nodes per convex corner; on noisy SLAM maps with thousands of
+corners this is slow (see ``scripts/oracle_report.py``).
 
 References: Lozano-Perez & Wesley (1979) visibility graphs; the reduced
 (tangent) visibility graph as in Liu & Arimoto (1992); lazy edge evaluation
@@ -293,8 +305,14 @@ class VisibilityOracle:
         return bool(self.field.segments([x], [y], [x], [y], self.c)[0] >= self.c - _EPS)
 
     # --------------------------------------------------------------- search
-    def query(self, s, g) -> VisResult:
-        """Shortest path from ``s`` to ``g`` (points x, y in the grid frame)."""
+    def query(self, s, g, max_expanded: int | None = None) -> VisResult:
+        """Shortest path from ``s`` to ``g`` (points x, y in the grid frame).
+
+        ``max_expanded`` caps the nodes one search may close; a search cut
+        short answers ``inf`` with ``info["gave_up"] = True`` (not a claim that
+        the goal is unreachable).
+        """
+        self._budget = max_expanded
         s = (float(s[0]), float(s[1]))
         g = (float(g[0]), float(g[1]))
         none = VisResult(math.inf, math.inf, math.inf, None, 0, self.c == 0, self.c)
@@ -307,11 +325,15 @@ class VisibilityOracle:
             return none
         if self.c == 0:
             length, path, n = self._astar("exact", s, g, cs)
-            return VisResult(length, length, length, path, n, True, 0.0)
+            res = VisResult(length, length, length, path, n, True, 0.0)
+            res.info["gave_up"] = self._gave_up
+            return res
         up, path_u, nu = self._astar("upper", s, g, cs)
+        gave_up = self._gave_up
         lo, path_l, nl = self._astar("lower", s, g, cs)
         return VisResult(up, lo, up, path_u, nu + nl, False, self.c, path_lower=path_l,
-                         info={"expanded_upper": nu, "expanded_lower": nl})
+                         info={"expanded_upper": nu, "expanded_lower": nl,
+                               "gave_up": gave_up or self._gave_up})
 
     def _reparent(self, kind, v, x, y, gt, parent, checked, closed, tangent):
         """The best closed node that sees ``v`` (candidates checked cheapest first)."""
@@ -357,6 +379,8 @@ class VisibilityOracle:
         heap = [(h[si], si)]
         expanded = 0
         valid = self.valid
+        budget = getattr(self, "_budget", None)
+        self._gave_up = False
 
         def tangent(idx, dx, dy):
             c1 = dx * a1[idx, 1] - dy * a1[idx, 0]
@@ -380,6 +404,9 @@ class VisibilityOracle:
             closed[v] = True
             expanded += 1
             if v == gi:
+                break
+            if budget is not None and expanded >= budget:
+                self._gave_up = True
                 break
             dx = x - x[v]
             dy = y - y[v]

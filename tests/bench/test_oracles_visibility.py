@@ -3,15 +3,27 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from fluidplan.bench.oracles.clearance import ClearanceField
 from fluidplan.bench.oracles.lattice import lattice_shortest_path
 from fluidplan.bench.oracles.visibility import VisibilityOracle, convex_corners, shortest_path
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
+
+
+@pytest.fixture(scope="module")
+def rosmap_crop():
+    """40 x 40 cells of Nav2's tb3_sandbox (tests/fixtures/rosmaps; free_thresh 0.196)."""
+    img = np.asarray(Image.open(FIXTURES / "rosmaps/tb3_sandbox/tb3_sandbox.pgm"), float)
+    free = (255.0 - img) / 255.0 < 0.196
+    return free[150:190, 150:190].copy()
 
 
 def octile(free, s, g):

@@ -76,7 +76,6 @@ as in Lazy PRM / Lazy Theta* (Nash, Koenig & Tovey 2010).
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import dataclass, field
 
@@ -330,7 +329,9 @@ class VisibilityOracle:
             return res
         up, path_u, nu = self._astar("upper", s, g, cs)
         gave_up = self._gave_up
-        lo, path_l, nl = self._astar("lower", s, g, cs)
+        # the lower bound is <= the upper one: nodes outside the ellipse |sn| + |ng| <= upper
+        # cannot lie on it
+        lo, path_l, nl = self._astar("lower", s, g, cs, bound=up)
         return VisResult(up, lo, up, path_u, nu + nl, False, self.c, path_lower=path_l,
                          info={"expanded_upper": nu, "expanded_lower": nl,
                                "gave_up": gave_up or self._gave_up})
@@ -360,9 +361,12 @@ class VisibilityOracle:
             pos += batch
             batch = min(batch * 4, 4096)
 
-    def _astar(self, kind, s, g, comp):
+    def _astar(self, kind, s, g, comp, bound=math.inf):
         gr = self.graphs[kind]
         sel = gr.comp == comp
+        if math.isfinite(bound):
+            sel &= (np.hypot(gr.x - s[0], gr.y - s[1]) + np.hypot(gr.x - g[0], gr.y - g[1])
+                    <= bound * (1 + 1e-9) + 1e-9)
         x = np.concatenate([gr.x[sel], [s[0], g[0]]])
         y = np.concatenate([gr.y[sel], [s[1], g[1]]])
         a1 = np.concatenate([gr.a1[sel], np.zeros((2, 2))])
@@ -374,23 +378,26 @@ class VisibilityOracle:
         parent = np.full(n, -1, np.intp)
         checked = np.zeros(n, bool)   # is (parent, node) known valid?
         closed = np.zeros(n, bool)
+        open_f = np.full(n, np.inf)   # the open list: f of open nodes, inf elsewhere
         gt[si] = 0.0
         checked[si] = True
-        heap = [(h[si], si)]
+        open_f[si] = h[si]
         expanded = 0
         valid = self.valid
         budget = getattr(self, "_budget", None)
         self._gave_up = False
+        a1x, a1y = np.ascontiguousarray(a1[:, 0]), np.ascontiguousarray(a1[:, 1])
+        a2x, a2y = np.ascontiguousarray(a2[:, 0]), np.ascontiguousarray(a2[:, 1])
 
         def tangent(idx, dx, dy):
-            c1 = dx * a1[idx, 1] - dy * a1[idx, 0]
-            c2 = dx * a2[idx, 1] - dy * a2[idx, 0]
+            c1 = dx * a1y[idx] - dy * a1x[idx]
+            c2 = dx * a2y[idx] - dy * a2x[idx]
             return c1 * c2 >= -1e-12 * (dx * dx + dy * dy)
 
-        while heap:
-            f, v = heapq.heappop(heap)
-            if closed[v] or not abs(f - (gt[v] + h[v])) <= 1e-12 * (1.0 + f):
-                continue  # closed, or a stale entry
+        while True:
+            v = int(np.argmin(open_f))
+            if not math.isfinite(open_f[v]):
+                break
             if not checked[v]:
                 # lazy: the edge from the tentative parent is checked only now
                 p = parent[v]
@@ -398,9 +405,9 @@ class VisibilityOracle:
                     checked[v] = True
                 else:
                     self._reparent(kind, v, x, y, gt, parent, checked, closed, tangent)
-                    if math.isfinite(gt[v]):
-                        heapq.heappush(heap, (gt[v] + h[v], v))
+                    open_f[v] = gt[v] + h[v]
                     continue
+            open_f[v] = np.inf
             closed[v] = True
             expanded += 1
             if v == gi:
@@ -410,14 +417,16 @@ class VisibilityOracle:
                 break
             dx = x - x[v]
             dy = y - y[v]
-            cand = gt[v] + np.hypot(dx, dy)
-            idx = np.flatnonzero((cand < gt - 1e-12) & ~closed)
+            d2 = dx * dx + dy * dy
+            cand = gt[v] + np.sqrt(d2)
+            tol = -1e-12 * d2
+            ok = (cand < gt - 1e-12) & ~closed
+            # tangent at the far ends (all nodes at once: no gathers) and at v
+            ok &= (dx * a1y - dy * a1x) * (dx * a2y - dy * a2x) >= tol
+            ok &= (dx * a1y[v] - dy * a1x[v]) * (dx * a2y[v] - dy * a2x[v]) >= tol
+            idx = np.flatnonzero(ok)
             if len(idx) == 0:
                 continue
-            ok = tangent(idx, dx[idx], dy[idx])
-            if v != si:
-                ok &= tangent(np.full(len(idx), v), dx[idx], dy[idx])
-            idx = idx[ok]
             if self.eager and len(idx) > 1:
                 vv = np.full(len(idx), v)
                 good = valid(kind, x[vv], y[vv], x[idx], y[idx])
@@ -427,8 +436,7 @@ class VisibilityOracle:
                 checked[idx] = False
             gt[idx] = cand[idx]
             parent[idx] = v
-            for i, fv in zip(idx.tolist(), (cand[idx] + h[idx]).tolist(), strict=True):
-                heapq.heappush(heap, (fv, i))
+            open_f[idx] = cand[idx] + h[idx]
         if not closed[gi]:
             return math.inf, None, expanded
         path = [gi]

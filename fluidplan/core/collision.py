@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["BlockedFeatures", "blocked_features", "segments_valid", "points_free",
-           "chebyshev_clearance", "square_distances", "min_clearances", "EPS"]
+           "chebyshev_clearance", "RowTables", "square_distances", "min_clearances", "EPS"]
 
 EPS = 1e-9
 #: chebyshev_clearance stops counting here (its lower bound is all a fast accept needs).
@@ -211,70 +211,149 @@ def _valid_chunk(obs, x0, y0, x1, y1, lmax):
     return ~blocked
 
 
+class RowTables:
+    """The nearest blocked cell left and right of every cell, row by row.
+
+    ``left[R, C]`` / ``right[R, C]`` hold the padded column of the nearest
+    blocked cell at or left / right of padded cell ``(R, C)``; the map is padded
+    with one blocked cell on every side, so both always exist.  Built with two
+    accumulations over the map; ``RowTables(free.T)`` gives the columns.
+
+    Parameters
+    ----------
+    free : (H, W) array_like of bool
+        ``True`` on free cells.
+    """
+
+    def __init__(self, free: np.ndarray):
+        free = np.asarray(free, dtype=bool)
+        self.shape = free.shape
+        bp = np.pad(~free, 1, constant_values=True)
+        col = np.arange(bp.shape[1], dtype=np.int32)
+        self.left = np.maximum.accumulate(np.where(bp, col, -1), axis=1).astype(np.int32)
+        right = np.where(bp, col, bp.shape[1])[:, ::-1]
+        self.right = np.ascontiguousarray(np.minimum.accumulate(right, axis=1)[:, ::-1],
+                                          dtype=np.int32)
+
+    def _gap(self, flat: np.ndarray, px: np.ndarray) -> np.ndarray:
+        """Distance along the row from padded ``px`` to the blocked squares of the row
+        of padded cell ``flat`` (``px`` within that cell's column)."""
+        return np.maximum(np.minimum(px - self.left.ravel()[flat] - 0.5,
+                                     self.right.ravel()[flat] - 0.5 - px), 0.0)
+
+    def foot(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Distance from each on-map point ``(x, y)`` to the blocked squares of its row.
+
+        An upper bound on the clearance, equal to it where the nearest blocked
+        point is the foot of a horizontal perpendicular on a square's side.  A
+        point on the line between two rows is in both.
+
+        Parameters
+        ----------
+        x, y : ndarray of float
+            Grid-frame coordinates on the map.
+
+        Returns
+        -------
+        ndarray of float64
+        """
+        h, w = self.shape
+        px = np.clip(x, -0.5, w - 0.5) + 1.0
+        py = np.clip(y, -0.5, h - 0.5) + 1.0
+        c = np.floor(px + 0.5).astype(np.int64)
+        a = self._gap(np.floor(py + 0.5).astype(np.int64) * (w + 2) + c, px)
+        b = self._gap(np.ceil(py - 0.5).astype(np.int64) * (w + 2) + c, px)
+        return np.minimum(a, b)
+
+    def distances(self, x, y) -> np.ndarray:
+        """Exact clearance of the points ``(x, y)`` by scanning rows outwards.
+
+        The distance to a square splits into the distance to its column
+        interval and to its row interval, so ``D(p)² = min over rows r of
+        gx_r(p)² + gy_r(p)²``, ``gx_r`` the distance along row ``r`` to its blocked
+        squares (:meth:`foot`'s tables).  Rows are taken outwards from the
+        point's own and the scan stops once ``gy_r`` exceeds the best found:
+        ``O(D(p))`` rows per point.
+
+        Parameters
+        ----------
+        x, y : array_like of float
+            Grid-frame coordinates (0 is returned off the map).
+
+        Returns
+        -------
+        ndarray of float64, flat
+        """
+        h, w = self.shape
+        x = np.asarray(x, dtype=np.float64).ravel()
+        y = np.asarray(y, dtype=np.float64).ravel()
+        out = np.zeros(x.size)
+        inside = np.flatnonzero((x > -0.5) & (x < w - 0.5) & (y > -0.5) & (y < h - 0.5))
+        if inside.size == 0:
+            return out
+        px, py = x[inside] + 1.0, y[inside] + 1.0          # padded coordinates
+        r0 = np.floor(py + 0.5).astype(np.int64)
+        c0 = np.floor(px + 0.5).astype(np.int64)
+        best = np.full(inside.size, np.inf)
+        act = np.arange(inside.size)
+        k = 0
+        while act.size:
+            for r in ((r0[act] + k,) if k == 0 else (r0[act] + k, r0[act] - k)):
+                gx = self._gap(np.clip(r, 0, h + 1) * (w + 2) + c0[act], px[act])
+                gy = np.maximum(np.abs(py[act] - r) - 0.5, 0.0)
+                d2 = np.where((r >= 0) & (r <= h + 1), gx * gx + gy * gy, np.inf)
+                best[act] = np.minimum(best[act], d2)
+            k += 1
+            # rows k away from the point's row are at least k - 1 away from it
+            act = act[best[act] > (k - 1.0) ** 2]
+        out[inside] = np.sqrt(best)
+        return out
+
+
 def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
                      chebyshev: np.ndarray | None = None, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Exact distance from each cell centre to the nearest blocked square (or the outside).
 
     A blocked cell's square is ``[c ± ½] x [r ± ½]``; the outside of the map
-    counts as blocked.  The Chebyshev clearance ``k`` of a cell bounds the answer
-    to ``[k - ½, (k - ½)√2]``, so only a window of that radius is searched,
-    cells of equal window size at once; clearances at the ``cap`` of
-    :func:`chebyshev_clearance` are measured against every blocked cell.
+    counts as blocked.  Rows are scanned outwards from each cell
+    (:meth:`RowTables.distances`): ``O(distance)`` work per cell, no loop over
+    blocked cells and no transform of the whole map
+    (:func:`fluidplan.core.clearance.distance_field` gives every cell at once).
+    ``chebyshev`` and ``cap`` are accepted for compatibility and not needed.
     """
-    free = np.asarray(free, dtype=bool)
-    if chebyshev is None:
-        chebyshev = chebyshev_clearance(free, cap)
-    rows = np.asarray(rows, dtype=np.int64)
-    cols = np.asarray(cols, dtype=np.int64)
-    out = np.full(rows.size, np.inf)
-    k = chebyshev[rows, cols]
-    near = k < cap
-    radius = np.where(near, np.ceil((k - 0.5) * np.sqrt(2.0) + 0.5), 1).astype(np.int64)
-    pad = int(radius.max(initial=1)) + 1
-    blocked = np.pad(~free, pad, constant_values=True)
-    for r in np.unique(radius[near]):
-        sel = np.flatnonzero((radius == r) & near)
-        d = np.arange(-r, r + 1)
-        dy, dx = np.meshgrid(d, d, indexing="ij")
-        gap = np.hypot(np.maximum(np.abs(dx) - 0.5, 0.0), np.maximum(np.abs(dy) - 0.5, 0.0))
-        dy, dx, gap = dy.ravel(), dx.ravel(), gap.ravel()
-        best = np.full(sel.size, np.inf)
-        for lo in range(0, sel.size, max(1, 200_000 // dy.size)):
-            s = sel[lo:lo + max(1, 200_000 // dy.size)]
-            hit = blocked[rows[s, None] + pad + dy[None, :], cols[s, None] + pad + dx[None, :]]
-            best[lo:lo + s.size] = np.where(hit, gap[None, :], np.inf).min(axis=1)
-        out[sel] = best
-    far = np.flatnonzero(~np.isfinite(out))
-    if far.size:
-        # clearances beyond the cap: measure against every blocked cell (and the border)
-        br, bc = np.nonzero(blocked)
-        br, bc = br - pad, bc - pad
-        for i in far:
-            gx = np.maximum(np.abs(bc - cols[i]) - 0.5, 0.0)
-            gy = np.maximum(np.abs(br - rows[i]) - 0.5, 0.0)
-            out[i] = float(np.hypot(gx, gy).min())
-    return out
+    return RowTables(free).distances(np.asarray(cols, dtype=np.float64),
+                                     np.asarray(rows, dtype=np.float64))
 
 
 def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds: np.ndarray,
                    chebyshev: np.ndarray | None = None, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Smallest :func:`square_distances` over each group ``[bounds[j], bounds[j+1])`` of cells.
 
-    Only the cells that can hold a group's minimum are measured: those whose
+    With ``chebyshev`` (:func:`chebyshev_clearance` of ``free`` at ``cap``), only
+    the cells that can hold a group's minimum are measured: those whose
     Chebyshev lower bound does not exceed the group's smallest upper bound.
+    Without it every distinct cell is measured (the result is the same).
     """
-    if chebyshev is None:
-        chebyshev = chebyshev_clearance(free, cap)
-    k = chebyshev[rows, cols]
-    lower = k - 0.5
-    upper = np.where(k < cap, (k - 0.5) * np.sqrt(2.0), np.inf)
+    rows = np.asarray(rows, dtype=np.int64)
+    cols = np.asarray(cols, dtype=np.int64)
+    bounds = np.asarray(bounds, dtype=np.int64)
     lengths = np.diff(bounds)
-    best_upper = np.repeat(np.minimum.reduceat(upper, bounds[:-1]), lengths)
-    cand = np.flatnonzero(lower <= best_upper + 1e-9)
+    out = np.full(lengths.size, np.inf)
+    if rows.size == 0:
+        return out
+    if chebyshev is not None:
+        k = chebyshev[rows, cols]
+        lower = k - 0.5
+        upper = np.where(k < cap, (k - 0.5) * np.sqrt(2.0), np.inf)
+        best_upper = np.full(lengths.size, np.inf)
+        filled = lengths > 0
+        best_upper[filled] = np.minimum.reduceat(upper, bounds[:-1][filled])
+        cand = np.flatnonzero(lower <= np.repeat(best_upper, lengths) + 1e-9)
+    else:
+        cand = np.arange(rows.size)
     flat = rows[cand] * free.shape[1] + cols[cand]
     uniq, inv = np.unique(flat, return_inverse=True)
-    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1], chebyshev, cap)[inv]
+    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1])[inv]
     group = np.repeat(np.arange(lengths.size), lengths)[cand]
-    out = np.full(lengths.size, np.inf)
     np.minimum.at(out, group, d)
     return out

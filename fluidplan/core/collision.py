@@ -265,24 +265,27 @@ class RowTables:
         b = self._gap(np.ceil(py - 0.5).astype(np.int64) * (w + 2) + c, px)
         return np.minimum(a, b)
 
-    def distances(self, x, y) -> np.ndarray:
+    def distances(self, x, y, cap=None) -> np.ndarray:
         """Exact clearance of the points ``(x, y)`` by scanning rows outwards.
 
         The distance to a square splits into the distance to its column
         interval and to its row interval, so ``D(p)² = min over rows r of
         gx_r(p)² + gy_r(p)²``, ``gx_r`` the distance along row ``r`` to its blocked
         squares (:meth:`foot`'s tables).  Rows are taken outwards from the
-        point's own and the scan stops once ``gy_r`` exceeds the best found:
-        ``O(D(p))`` rows per point.
+        point's own and the scan stops once ``gy_r`` exceeds the best found (or
+        ``cap``): ``O(min(D(p), cap))`` rows per point.
 
         Parameters
         ----------
         x, y : array_like of float
             Grid-frame coordinates (0 is returned off the map).
+        cap : array_like of float, optional
+            Per point; where the clearance exceeds it, ``cap`` is returned.
 
         Returns
         -------
         ndarray of float64, flat
+            ``min(D, cap)``.
         """
         h, w = self.shape
         x = np.asarray(x, dtype=np.float64).ravel()
@@ -294,6 +297,9 @@ class RowTables:
         px, py = x[inside] + 1.0, y[inside] + 1.0          # padded coordinates
         r0 = np.floor(py + 0.5).astype(np.int64)
         c0 = np.floor(px + 0.5).astype(np.int64)
+        stop = np.full(inside.size, np.inf)
+        if cap is not None:
+            stop = np.broadcast_to(np.asarray(cap, dtype=np.float64), x.shape)[inside] ** 2
         best = np.full(inside.size, np.inf)
         act = np.arange(inside.size)
         k = 0
@@ -305,8 +311,10 @@ class RowTables:
                 best[act] = np.minimum(best[act], d2)
             k += 1
             # rows k away from the point's row are at least k - 1 away from it
-            act = act[best[act] > (k - 1.0) ** 2]
+            act = act[np.minimum(best[act], stop[act]) > (k - 1.0) ** 2]
         out[inside] = np.sqrt(best)
+        if cap is not None:
+            out[inside] = np.minimum(out[inside], np.sqrt(stop))
         return out
 
 
@@ -325,14 +333,42 @@ def square_distances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
                                      np.asarray(rows, dtype=np.float64))
 
 
+def _coarse_bounds(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
+                   block: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds on the clearance of cell centres, from blocks of cells.
+
+    A block of ``block x block`` cells is blocked when any of its cells is (or it
+    reaches off the map).  The centre distance ``d`` from a cell's block to the
+    nearest blocked block, less or plus the half diagonals of both
+    (``(block - 1)/√2`` and ``block/√2``), bounds the distance to the nearest
+    blocked square from below and from above.  Far from walls, where the
+    Chebyshev clearance stops counting, these keep :func:`min_clearances` from
+    measuring every cell.
+    """
+    from scipy import ndimage
+
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    nh, nw = -(-h // block), -(-w // block)
+    padded = np.zeros((nh * block, nw * block), dtype=bool)
+    padded[:h, :w] = free
+    coarse = np.zeros((nh + 2, nw + 2), dtype=bool)       # a blocked ring outside the map
+    coarse[1:-1, 1:-1] = padded.reshape(nh, block, nw, block).all(axis=(1, 3))
+    d = block * ndimage.distance_transform_edt(coarse)[rows // block + 1, cols // block + 1]
+    slack = (2 * block - 1) / np.sqrt(2.0)
+    return np.maximum(d - slack, 0.0), d + slack
+
+
 def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds: np.ndarray,
                    chebyshev: np.ndarray | None = None, cap: int = CLEARANCE_CAP) -> np.ndarray:
     """Smallest :func:`square_distances` over each group ``[bounds[j], bounds[j+1])`` of cells.
 
-    With ``chebyshev`` (:func:`chebyshev_clearance` of ``free`` at ``cap``), only
-    the cells that can hold a group's minimum are measured: those whose
-    Chebyshev lower bound does not exceed the group's smallest upper bound.
-    Without it every distinct cell is measured (the result is the same).
+    Each group gets an upper bound: the nearest blocked square straight along
+    a cell's row or column (:meth:`RowTables.foot`), a bound from 8 x 8 blocks
+    of cells, and with ``chebyshev`` (:func:`chebyshev_clearance` of ``free`` at
+    ``cap``) ``(k - ½)√2``.  Only the cells whose lower bound (from the blocks,
+    and ``k - ½``) does not exceed it are measured, each row scan stopping just
+    beyond it; the values are those of :func:`square_distances`.
     """
     rows = np.asarray(rows, dtype=np.int64)
     cols = np.asarray(cols, dtype=np.int64)
@@ -341,19 +377,24 @@ def min_clearances(free: np.ndarray, rows: np.ndarray, cols: np.ndarray, bounds:
     out = np.full(lengths.size, np.inf)
     if rows.size == 0:
         return out
+    group = np.repeat(np.arange(lengths.size), lengths)
+    by_row = RowTables(free)
+    x, y = cols.astype(np.float64), rows.astype(np.float64)
+    lower, upper = _coarse_bounds(free, rows, cols)
+    upper = np.minimum(upper, np.minimum(by_row.foot(x, y),
+                                         RowTables(np.asarray(free).T).foot(y, x)))
     if chebyshev is not None:
-        k = chebyshev[rows, cols]
-        lower = k - 0.5
-        upper = np.where(k < cap, (k - 0.5) * np.sqrt(2.0), np.inf)
-        best_upper = np.full(lengths.size, np.inf)
-        filled = lengths > 0
-        best_upper[filled] = np.minimum.reduceat(upper, bounds[:-1][filled])
-        cand = np.flatnonzero(lower <= np.repeat(best_upper, lengths) + 1e-9)
-    else:
-        cand = np.arange(rows.size)
-    flat = rows[cand] * free.shape[1] + cols[cand]
-    uniq, inv = np.unique(flat, return_inverse=True)
-    d = square_distances(free, uniq // free.shape[1], uniq % free.shape[1])[inv]
-    group = np.repeat(np.arange(lengths.size), lengths)[cand]
-    np.minimum.at(out, group, d)
+        k = chebyshev[rows, cols]                       # 0 on a blocked cell
+        lower = np.maximum(lower, k - 0.5)
+        upper = np.minimum(upper, np.where(k < cap, np.maximum(k - 0.5, 0.0) * np.sqrt(2.0),
+                                           np.inf))
+    bound = np.full(lengths.size, np.inf)
+    np.minimum.at(bound, group, upper)
+    bound *= 1.0 + 1e-9                      # so that rounding never cuts the minimum off
+    cand = np.flatnonzero(lower <= bound[group])
+    uniq, inv = np.unique(rows[cand] * free.shape[1] + cols[cand], return_inverse=True)
+    limit = np.zeros(uniq.size)
+    np.maximum.at(limit, inv, bound[group[cand]])
+    d = by_row.distances(uniq % free.shape[1], uniq // free.shape[1], limit)[inv]
+    np.minimum.at(out, group[cand], d)
     return out

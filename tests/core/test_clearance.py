@@ -332,15 +332,13 @@ def test_small_chunks_give_the_same_answers(monkeypatch):
 # -- the cell-centre wrappers -------------------------------------------------------------
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(maps, st.integers(0, 2**32 - 1))
 def test_min_clearances_with_and_without_chebyshev(free, seed):
-    if not free.any():
-        return
+    """The least cell-centre distance of each group, blocked cells (0) included."""
     rng = np.random.default_rng(seed)
-    fr, fc = np.nonzero(free)
-    pick = rng.integers(0, fr.size, 30)
-    rows, cols = fr[pick], fc[pick]
+    h, w = free.shape
+    rows, cols = rng.integers(0, h, 30), rng.integers(0, w, 30)
     bounds = np.concatenate([[0], np.sort(rng.integers(0, 31, 4)), [30]])
     field = distance_field(free)
     want = [field[rows[a:b], cols[a:b]].min(initial=np.inf)
@@ -349,3 +347,19 @@ def test_min_clearances_with_and_without_chebyshev(free, seed):
         cheb = chebyshev_clearance(free, cap)
         assert np.array_equal(min_clearances(free, rows, cols, bounds, cheb, cap), want)
     assert np.array_equal(min_clearances(free, rows, cols, bounds), want)
+
+
+def test_min_clearances_far_from_walls():
+    # an open map with two posts: most cells are beyond the Chebyshev cap and the 8 x 8
+    # block bounds do the pruning
+    free = np.ones((160, 200), dtype=bool)
+    free[40, 50] = free[120, 150] = False
+    rng = np.random.default_rng(1)
+    rows, cols = rng.integers(0, 160, 600), rng.integers(0, 200, 600)
+    bounds = np.arange(0, 601, 20)
+    field = distance_field(free)
+    want = [field[rows[a:b], cols[a:b]].min() for a, b in zip(bounds[:-1], bounds[1:],
+                                                               strict=True)]
+    got = min_clearances(free, rows, cols, bounds, chebyshev_clearance(free, 4), 4)
+    assert np.array_equal(got, want)
+    assert np.array_equal(square_distances(free, rows, cols), field[rows, cols])

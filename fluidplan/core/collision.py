@@ -13,6 +13,11 @@ where four cells meet; a feature is blocked when any cell whose closed square
 holds it is blocked.  A segment is sampled at its end points, at every
 crossing of a cell boundary; each sample lies in exactly one feature, looked
 up with a single gather (see :func:`_valid_chunk` for why that suffices).
+
+The clearance of cell centres (:func:`square_distances`, :func:`min_clearances`)
+is measured here by scanning rows (:class:`RowTables`); the exact clearance of
+arbitrary points, segments and polylines, and of every cell at once, is in
+:mod:`fluidplan.core.clearance`, which builds on this module.
 """
 
 from __future__ import annotations
@@ -345,7 +350,7 @@ def _coarse_bounds(free: np.ndarray, rows: np.ndarray, cols: np.ndarray,
     Chebyshev clearance stops counting, these keep :func:`min_clearances` from
     measuring every cell.
     """
-    from scipy import ndimage
+    from scipy import ndimage  # here: keeps scipy.ndimage off the import of the planner
 
     free = np.asarray(free, dtype=bool)
     h, w = free.shape

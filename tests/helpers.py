@@ -165,3 +165,53 @@ def check_path(free: np.ndarray, xs, ys, goal: tuple[int, int] | None = None) ->
 
 def path_length(xs, ys) -> float:
     return float(np.sum(np.hypot(np.diff(xs), np.diff(ys))))
+
+
+def path_clearance(free: np.ndarray, xs, ys) -> float:
+    """Exact distance from a grid-frame polyline to the nearest blocked or off-map square.
+
+    Brute force over every blocked closed square (and a ring of off-map ones):
+    a segment and a disjoint box are nearest at a box corner or a segment end,
+    and they meet when the Liang-Barsky clip leaves some of the segment.
+    """
+    h, w = free.shape
+    pad = np.pad(free, 1)
+    rr, cc = np.nonzero(~pad)
+    lo_x, hi_x = cc - 1.5, cc - 0.5
+    lo_y, hi_y = rr - 1.5, rr - 0.5
+    corners = [(lo_x, lo_y), (lo_x, hi_y), (hi_x, lo_y), (hi_x, hi_y)]
+    best = math.inf
+    x = np.asarray(xs, dtype=float)
+    y = np.asarray(ys, dtype=float)
+    for i in range(max(x.size - 1, 1)):
+        ax, ay = x[i], y[i]
+        bx, by = (x[i + 1], y[i + 1]) if x.size > 1 else (ax, ay)
+        dx, dy = bx - ax, by - ay
+        # box corners to the segment
+        ll = dx * dx + dy * dy
+        d = np.full(rr.size, np.inf)
+        for qx, qy in corners:
+            t = np.clip(((qx - ax) * dx + (qy - ay) * dy) / ll, 0, 1) if ll > 0 else 0.0
+            d = np.minimum(d, np.hypot(qx - (ax + t * dx), qy - (ay + t * dy)))
+        # segment ends to the box
+        for px, py in ((ax, ay), (bx, by)):
+            ex = np.maximum(np.maximum(lo_x - px, px - hi_x), 0)
+            ey = np.maximum(np.maximum(lo_y - py, py - hi_y), 0)
+            d = np.minimum(d, np.hypot(ex, ey))
+        # do they meet (Liang-Barsky)?
+        t0 = np.zeros(rr.size)
+        t1 = np.ones(rr.size)
+        meets = np.ones(rr.size, dtype=bool)
+        for p, q in ((-dx, ax - lo_x), (dx, hi_x - ax), (-dy, ay - lo_y), (dy, hi_y - ay)):
+            if p == 0:
+                meets &= q >= 0
+            else:
+                t = q / p
+                if p < 0:
+                    t0 = np.maximum(t0, t)
+                else:
+                    t1 = np.minimum(t1, t)
+        meets &= t0 <= t1
+        d[meets] = 0.0
+        best = min(best, float(d.min()))
+    return best

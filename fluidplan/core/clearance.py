@@ -191,6 +191,34 @@ class ClearanceMap:
         ci, cj = np.nonzero(bp[:-1, :-1] + bp[:-1, 1:] + bp[1:, :-1] + bp[1:, 1:] == 1)
         self._corners = (cKDTree(np.column_stack([cj - 0.5, ci - 0.5]).astype(np.float64))
                          if ci.size else None)
+        # the direction from each convex corner away from its one blocked cell
+        up = bp[ci, cj] + bp[ci, cj + 1]                  # the blocked cell is in the upper row
+        left = bp[ci, cj] + bp[ci + 1, cj]                # ... in the left column
+        self._outward = np.column_stack([np.where(left > 0, 1.0, -1.0),
+                                         np.where(up > 0, 1.0, -1.0)]) * np.sqrt(0.5)
+
+    def convex_corners(self, x, y, radius: float, k: int = 4):
+        """The up to ``k`` convex corners within ``radius`` of each point ``(x, y)``.
+
+        Returns ``(cx, cy, ox, oy)``, each ``(n, k)``: a corner's position and the
+        unit direction from it away from its one blocked cell (the outward
+        diagonal); NaN where there are fewer than ``k``.
+        """
+        x, y = _as_float(x, y)
+        shape = (x.size, k)
+        if self._corners is None or x.size == 0:
+            nan = np.full(shape, np.nan)
+            return nan, nan.copy(), nan.copy(), nan.copy()
+        dist, idx = self._corners.query(np.column_stack([x, y]), k=k, distance_upper_bound=radius)
+        dist = np.asarray(dist).reshape(shape)
+        idx = np.asarray(idx).reshape(shape)
+        found = np.isfinite(dist)
+        idx = np.where(found, idx, 0)
+        pts = self._corners.data[idx]
+        out = self._outward[idx]
+        cx = np.where(found, pts[..., 0], np.nan)
+        cy = np.where(found, pts[..., 1], np.nan)
+        return cx, cy, np.where(found, out[..., 0], np.nan), np.where(found, out[..., 1], np.nan)
 
     # -- bounds from the lattice ------------------------------------------------------
     def _bounds(self, mx: np.ndarray, my: np.ndarray, half: np.ndarray):

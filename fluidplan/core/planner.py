@@ -16,19 +16,22 @@ import numpy as np
 from scipy import ndimage
 
 from ..errors import InputError
-from .collision import min_clearances
+from .clearance import ClearanceMap
 from .grid import cells_of, wrap_degrees
 from .path import PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
-from .shapes.cspace import ConfigurationSpace, centre_distance
+from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
 from .shapes.search import distance_to
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
+    MARGIN,
     DescentField,
+    Keep,
+    centre,
     resample,
     route_costs,
     route_successor,
@@ -68,6 +71,14 @@ class Planner:
         self._fields: dict[int, DescentField] = {}
         self._routes: dict[int, np.ndarray] = {}
         self._shaped: dict[tuple, tuple] = {}
+        self._cmap: ClearanceMap | None = None
+
+    @property
+    def clearance_map(self) -> ClearanceMap:
+        """Exact clearance on the map (built once: about half a second on a 1.7M-cell map)."""
+        if self._cmap is None:
+            self._cmap = ClearanceMap(self.solution.grid.free)
+        return self._cmap
 
     def field(self, potential: Potential) -> DescentField:
         """The tracing state of one of the solution's potentials."""
@@ -76,20 +87,40 @@ class Planner:
             got = self._fields[id(potential)] = DescentField(potential.phi, potential.goal_cells)
         return got
 
-    def route(self, potential: Potential, clearance: np.ndarray) -> np.ndarray:
+    def route(self, potential: Potential, clearance: np.ndarray, radius: float = 0.0,
+              move_ok=None) -> np.ndarray:
         """The successor table of the shortest routes to ``potential``'s sinks over its solved
-        cells, preferring the planner's clearance (``clearance``: each cell's, in cells)."""
+        cells, preferring the planner's clearance beyond ``radius`` (``clearance``: each
+        cell centre's, in cells)."""
         got = self._routes.get(id(potential))
         if got is None:
             field = self.field(potential)
-            cost = route_costs(clearance, self.solution.radius, self.options.clearance)
-            got, _ = route_successor(field.solved, potential.goal_cells, cost)
+            cost = route_costs(clearance, radius, self.options.clearance)
+            got, _ = route_successor(field.solved, potential.goal_cells, cost, move_ok)
             self._routes[id(potential)] = got
         return got
 
-    def _point_clearance(self) -> np.ndarray:
-        """Each cell centre's distance to the nearest wall, within 0.21 cells (for route costs)."""
-        return centre_distance(self.solution.grid.free) - 0.5
+    def _disc_moves(self, radius: float):
+        """Which moves between two cell centres keep more than ``radius`` from the walls: those
+        whose ends keep more than that plus half the move by the Lipschitz bound, and the
+        others by the exact test."""
+        if radius <= 0:
+            return None
+        cmap = self.clearance_map
+        d = cmap.field.ravel()
+        w = self.solution.grid.width
+
+        def ok(src, dst, length):
+            sure = np.minimum(d[src], d[dst]) - 0.5 * length > radius + MARGIN
+            out = sure.copy()
+            doubt = np.flatnonzero(~sure)
+            if doubt.size:
+                r0, c0 = np.divmod(src[doubt], w)
+                r1, c1 = np.divmod(dst[doubt], w)
+                out[doubt] = cmap.segments_clear(c0, r0, c1, r1, radius + MARGIN)
+            return out
+
+        return ok
 
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
         """A :class:`PlannedPath` for every robot (grid frame), in order."""
@@ -109,32 +140,65 @@ class Planner:
             if not (0 <= r < h and 0 <= c < w):
                 results[i] = failed_path(rb, Status.OFF_MAP, method,
                                          f"the start is off the map ({w} x {h} cells)")
-            elif not point.grid.free[r, c]:
+            elif not self.solution.grid.free[r, c]:       # the map's, not the disc space's
                 results[i] = failed_path(rb, Status.START_BLOCKED, method,
                                          f"the start lies on an obstacle (cell col={c}, "
                                          f"row={r})")
             elif rb.shape is not None:
                 shaped.setdefault(rb.shape.key, []).append(i)
-            elif not field.solved[r, c]:
-                results[i] = failed_path(rb, Status.UNREACHABLE, method,
-                                         "the start's free region holds no goal")
             else:
                 todo.append(i)
         for group in shaped.values():
-            paths = self._plan_shaped([robots[j] for j in group])
+            first = robots[group[0]]
+            if first.shape.kind == "circle":
+                space = self.solution.space(first.shape)
+                paths = self._plan_discs(space.potential, [robots[j] for j in group],
+                                         first.shape.radius, space.reason)
+            else:
+                paths = self._plan_shaped([robots[j] for j in group])
             for i, p in zip(group, paths, strict=True):
                 results[i] = p
-        for b0 in range(0, len(todo), BATCH):
-            batch = todo[b0:b0 + BATCH]
-            for i, p in zip(batch, self._plan_points(field, [robots[i] for i in batch]),
-                            strict=True):
-                results[i] = p
+        for i, p in zip(todo, self._plan_discs(point, [robots[i] for i in todo],
+                                                self.solution.radius), strict=True):
+            results[i] = p
         for p in results:
             p.info.setdefault("planner_seconds", time.perf_counter() - t0)
         return results  # type: ignore[return-value]
 
-    # -- point robots -----------------------------------------------------------------
-    def _plan_points(self, field: DescentField, robots: list[Robot]) -> list[PlannedPath]:
+    # -- point robots and discs ----------------------------------------------------------
+    def _plan_discs(self, potential: Potential | None, robots: list[Robot], radius: float,
+                    no_potential: str = "") -> list[PlannedPath]:
+        """Point robots of ``radius`` (cells) down ``potential``, solved on their space."""
+        method = self.options.method
+        out: list[PlannedPath | None] = [None] * len(robots)
+        todo = []
+        clear = self.clearance_map.points(np.array([rb.x for rb in robots]),
+                                          np.array([rb.y for rb in robots])) if robots else []
+        for j, rb in enumerate(robots):
+            r, c = rb.cell
+            if radius > 0 and clear[j] <= radius:
+                out[j] = failed_path(rb, Status.START_BLOCKED, method,
+                                     f"the robot's disc at its start reaches into an obstacle "
+                                     f"(clearance {clear[j]:.3g} cells, radius {radius:g})")
+            elif potential is None:
+                out[j] = failed_path(rb, Status.UNREACHABLE, method, no_potential)
+            elif not np.isfinite(potential.phi[r, c]):
+                out[j] = failed_path(rb, Status.UNREACHABLE, method,
+                                     "the start's free region holds no goal" if radius <= 0
+                                     else "the start's free region holds no goal for a disc "
+                                     f"of radius {radius:g} cells")
+            else:
+                todo.append(j)
+        field = self.field(potential) if potential is not None else None
+        for b0 in range(0, len(todo), BATCH):
+            batch = todo[b0:b0 + BATCH]
+            for j, p in zip(batch, self._plan_points(field, [robots[j] for j in batch], radius,
+                                                     potential), strict=True):
+                out[j] = p
+        return out  # type: ignore[return-value]
+
+    def _plan_points(self, field: DescentField, robots: list[Robot], radius: float,
+                     potential: Potential) -> list[PlannedPath]:
         opts = self.options
         method = opts.method
         w = field.w
@@ -149,7 +213,8 @@ class Planner:
             ok = [t[3] for t in traced]
         else:
             cells = np.array([rb.cell[0] * w + rb.cell[1] for rb in robots], dtype=np.int64)
-            route = (self.route(self.solution.point, self._point_clearance())
+            route = (self.route(potential, self.clearance_map.field, radius,
+                                self._disc_moves(radius))
                      if method == "shortest" else None)
             seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho, route),
                                       steps_cap)
@@ -162,7 +227,12 @@ class Planner:
                     ys[j] = np.concatenate([[rb.y], ys[j]])
         if opts.tighten:
             sel = [j for j in range(len(robots)) if ok[j]]
-            tx, ty = tighten(field.obstacles, [xs[j] for j in sel], [ys[j] for j in sel])
+            keep = Keep(self.clearance_map, radius, radius + opts.clearance)
+            px, py = [xs[j] for j in sel], [ys[j] for j in sel]
+            if method == "shortest":          # the route was costed for centred vertices
+                px, py = centre(keep, px, py)
+            tx, ty = tighten(self.clearance_map.obstacles, px, py, keep,
+                             relax=method == "shortest")
             for j, a, b in zip(sel, tx, ty, strict=True):
                 xs[j], ys[j] = a, b
         per_start = (time.perf_counter() - tb) / max(len(robots), 1)
@@ -178,14 +248,19 @@ class Planner:
                 xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
             done.append(j)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
-                                       [ys[j] for j in done], [fb[j] for j in done], per_start)
+                                       [ys[j] for j in done], [fb[j] for j in done], per_start,
+                                       radius)
         for j, p in zip(done, finished, strict=True):
             out[j] = p
         return out  # type: ignore[return-value]
 
     def _profile_paths(self, field: DescentField, rbs: list[Robot], xs, ys, fallbacks,
-                       seconds: float) -> list[PlannedPath]:
-        """Potential, speed (Eq. 25), headings and clearance of many reached paths at once."""
+                       seconds: float, radius: float = 0.0) -> list[PlannedPath]:
+        """Potential, speed (Eq. 25), headings and clearance of many reached paths at once.
+
+        The clearance is the exact distance from the polyline, as written, to the nearest
+        blocked square, less the robot's radius: what its disc keeps.
+        """
         if not rbs:
             return []
         h, w = field.shape
@@ -206,7 +281,7 @@ class Planner:
         seg = np.degrees(np.arctan2(-np.diff(y), np.diff(x))) if x.size > 1 else np.zeros(0)
         th = np.zeros(x.size)
         th[1:] = seg
-        clearance = min_clearances(field.solved, rr, cc, bounds, field.obstacles.chebyshev)
+        clearance = self.clearance_map.polyline_clearance(x, y, bounds) - radius
         out = []
         method = self.options.method
         for j, rb in enumerate(rbs):

@@ -1,25 +1,30 @@
 """A solution: every potential the planner needs for one map and goal, solved once.
 
-The point-robot potential is solved on the map's free cells.  Each robot shape
-gets its own potential, solved on its configuration space (the cells where it
-fits in some heading, DESIGN-NOTES §5), so the flow never leads it into a gap it
-cannot pass.  Both are stages of :func:`solve`; planning reads a solution and
-only traces (``plan --reuse`` never solves).
+The point-robot potential is solved on the cells where a point robot fits:
+every free cell, or, for robots of a radius ``R``, the cells whose centre is
+more than ``R`` from every wall (a disc's configuration space).  Each robot
+shape gets its own potential, solved on its configuration space (the cells
+where it fits in some heading, DESIGN-NOTES §5; a circle is a disc), so the
+flow never leads it into a gap it cannot pass.  All of them are stages of
+:func:`solve`; planning reads a solution and only traces (``plan --reuse``
+never solves).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..errors import ModelError
+from .clearance import distance_field
 from .grid import Frame, OccupancyGrid
 from .potential import Potential, solve_potential
 from .problem import Problem, SolverOptions
 from .shapes.cspace import ConfigurationSpace, CspaceTables
 from .shapes.shape import Shape
 
-__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape"]
+__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,16 +46,21 @@ class ShapeSpace:
 
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """The point-robot potential and one :class:`ShapeSpace` per robot shape (by ``Shape.key``)."""
+    """The point-robot potential and one :class:`ShapeSpace` per robot shape (by ``Shape.key``).
+
+    ``radius`` (cells) is the point robots': ``point`` is solved where a disc of
+    it fits, on the map ``map_grid`` (``point.grid`` when the radius is 0).
+    """
 
     point: Potential
     shapes: dict[tuple, ShapeSpace] = field(default_factory=dict)
-    #: The point robots' radius (cells): ``point`` is solved where a disc of it fits.
     radius: float = 0.0
+    map_grid: OccupancyGrid | None = None
 
     @property
     def grid(self) -> OccupancyGrid:
-        return self.point.grid
+        """The map as loaded."""
+        return self.map_grid if self.map_grid is not None else self.point.grid
 
     @property
     def frame(self) -> Frame:
@@ -61,16 +71,32 @@ class Solution:
         return self.shapes.get(shape.key)
 
 
-def solve_shape(point: Potential, shape: Shape, *, solver: SolverOptions | None = None,
-                callback=None) -> ShapeSpace:
-    """The configuration space of ``shape`` on ``point``'s map, and its potential."""
-    cs = ConfigurationSpace(point.grid.free, shape)
-    cfree = cs.cfree
-    tables = None if cs.too_big else cs.tables
+def disc_space(clearance: np.ndarray, radius: float) -> np.ndarray:
+    """The cells where a disc of ``radius`` fits: centre clearance more than the radius
+    (touching a wall counts as meeting it, as for every pose)."""
+    return clearance > radius
+
+
+def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
+                solver: SolverOptions | None = None, callback=None,
+                clearance: np.ndarray | None = None) -> ShapeSpace:
+    """The configuration space of ``shape`` on the map ``grid``, and its potential.
+
+    A circle's space is a disc's (from ``clearance``, the exact clearance of
+    every cell centre); other shapes get their pose lattice's tables.
+    """
+    if shape.kind == "circle":
+        cfree = disc_space(distance_field(grid.free) if clearance is None else clearance,
+                           shape.radius)
+        tables = None
+    else:
+        cs = ConfigurationSpace(grid.free, shape)
+        cfree = cs.cfree
+        tables = None if cs.too_big else cs.tables
     sinks = tuple(s for s in point.sinks if cfree[s.cell])
     if not sinks:
         return ShapeSpace(shape, cfree, None, "the robot fits in no heading at the goal", tables)
-    problem = Problem(grid=point.grid.with_free(cfree), frame=point.frame, sinks=sinks,
+    problem = Problem(grid=grid.with_free(cfree), frame=point.frame, sinks=sinks,
                       source_model="distributed")
     return ShapeSpace(shape, cfree, solve_potential(problem, solver=solver, callback=callback),
                       tables=tables)
@@ -84,9 +110,25 @@ def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=Non
     distinct shape among ``problem.robots`` and ``shapes``.
     """
     opts = solver or problem.solver
-    point = solve_potential(problem, solver=opts, callback=callback)
+    grid = problem.grid
+    wanted = [r.shape for r in problem.robots if r.shape is not None] + list(shapes)
+    clearance = None
+    if problem.robot_radius > 0 or any(s.kind == "circle" for s in wanted):
+        clearance = distance_field(grid.free)
+    point_problem = problem
+    if problem.robot_radius > 0:
+        cfree = disc_space(clearance, problem.robot_radius)
+        off = [s for s in problem.sinks if not cfree[s.cell]]
+        if off:
+            raise ModelError(f"the goal is closer than the robot radius to a wall: a disc of "
+                             f"radius {problem.robot_radius:g} cells does not fit there",
+                             key="robot.radius", value=problem.robot_radius)
+        point_problem = replace(problem, grid=grid.with_free(cfree))
+    point = solve_potential(point_problem, solver=opts, callback=callback)
     spaces: dict[tuple, ShapeSpace] = {}
-    for shape in [r.shape for r in problem.robots if r.shape is not None] + list(shapes):
+    for shape in wanted:
         if shape.key not in spaces:
-            spaces[shape.key] = solve_shape(point, shape, solver=opts, callback=callback)
-    return Solution(point, spaces)
+            spaces[shape.key] = solve_shape(grid, point, shape, solver=opts, callback=callback,
+                                            clearance=clearance)
+    return Solution(point, spaces, radius=problem.robot_radius,
+                    map_grid=grid if problem.robot_radius > 0 else None)

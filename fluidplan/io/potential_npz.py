@@ -66,10 +66,12 @@ def _endpoint_json(e: Endpoint, frame: Frame) -> dict:
     return {"x": float(x), "y": float(y), "col": c, "row": r, "rate": e.rate}
 
 
-def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None) -> dict:
-    """The ``meta`` document of a point potential (SPEC.md)."""
+def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None,
+                   grid: OccupancyGrid | None = None) -> dict:
+    """The ``meta`` document of a point potential (SPEC.md) on the map ``grid`` (the
+    potential's own grid by default)."""
     frame = pot.frame
-    g = pot.grid
+    g = grid if grid is not None else pot.grid
     solved = pot.solved
     n_solved = int(solved.sum())
     meta = {
@@ -125,7 +127,11 @@ def _shape_meta(index: int, space: ShapeSpace, frame: Frame) -> dict:
 
 def solution_meta(solution: Solution, *, map_path=None, extra: dict | None = None) -> dict:
     """The ``meta`` document of a solution: the point potential's, and ``shapes``."""
-    meta = potential_meta(solution.point, map_path=map_path, extra=extra)
+    meta = potential_meta(solution.point, map_path=map_path, extra=extra, grid=solution.grid)
+    meta["robot_radius"] = solution.radius * solution.frame.cell_size
+    meta["robot_radius_cells"] = solution.radius
+    if solution.radius > 0:
+        meta["point_cfree_sha256"] = mask_digest(solution.point.grid.free)
     meta["shapes"] = [_shape_meta(i, space, solution.frame)
                       for i, space in enumerate(solution.shapes.values())]
     return meta
@@ -139,6 +145,8 @@ def save_solution(path, solution: Solution, *, map_path=None, extra: dict | None
     arrays = {"phi": np.ascontiguousarray(solution.point.phi, dtype=np.float64),
               "free": np.ascontiguousarray(grid.free, dtype=bool),
               "state": np.ascontiguousarray(grid.state, dtype=np.uint8)}
+    if solution.radius > 0:
+        arrays["point_cfree"] = np.ascontiguousarray(solution.point.grid.free, dtype=bool)
     for i, space in enumerate(solution.shapes.values()):
         arrays[f"shape{i}_cfree"] = np.ascontiguousarray(space.cfree, dtype=bool)
         if space.tables is not None:
@@ -192,7 +200,7 @@ def _fail(path, message):
 
 #: The arrays a potential file may hold besides the shape members, and the dtype of each.
 _ARRAYS = {"phi": np.dtype(np.float64), "free": np.dtype(np.bool_),
-           "state": np.dtype(np.uint8), "meta": None}
+           "state": np.dtype(np.uint8), "point_cfree": np.dtype(np.bool_), "meta": None}
 _SHAPE_DTYPES = {"cfree": np.dtype(np.bool_), "phi": np.dtype(np.float64),
                  "open": np.dtype(np.bool_), "band": np.dtype(np.int64),
                  "bits": np.dtype(np.uint8)}
@@ -414,10 +422,10 @@ def _check_solved(path, phi: np.ndarray, free: np.ndarray, sinks, grid: Occupanc
     return solved
 
 
-def _shape_spaces(path: Path, members: dict[str, _Member], meta: dict, point: Potential
-                  ) -> dict[tuple, ShapeSpace]:
+def _shape_spaces(path: Path, members: dict[str, _Member], meta: dict, point: Potential,
+                  grid: OccupancyGrid) -> dict[tuple, ShapeSpace]:
     spaces: dict[tuple, ShapeSpace] = {}
-    grid, frame = point.grid, point.frame
+    frame = point.frame
     for i, entry in enumerate(meta.get("shapes", [])):
         where = f"meta.shapes[{i}]"
         try:
@@ -532,12 +540,15 @@ def load_solution(path) -> tuple[Solution, dict]:
                                   f"shape {m.shape}")
         phi, free = members["phi"].read(), members["free"].read()
         state = members["state"].read() if "state" in members else None
-        point = _point_potential(path, meta, phi, free, state)
-        spaces = _shape_spaces(path, members, meta, point)
-    return Solution(point, spaces), meta
+        grid, point, radius = _point_potential(path, meta, phi, free, state, members)
+        spaces = _shape_spaces(path, members, meta, point, grid)
+    return Solution(point, spaces, radius=radius,
+                    map_grid=grid if radius > 0 else None), meta
 
 
-def _point_potential(path: Path, meta: dict, phi, free, state) -> Potential:
+def _point_potential(path: Path, meta: dict, phi, free, state, members
+                     ) -> tuple[OccupancyGrid, Potential, float]:
+    """The map, the point robots' potential on it, and their radius (cells)."""
     if state is not None and state.max(initial=0) > 2:
         raise _fail(path, "'state' must be a uint8 array of 0/1/2 of phi's shape")
     unknown_free = meta.get("unknown") == "free"
@@ -565,10 +576,27 @@ def _point_potential(path: Path, meta: dict, phi, free, state) -> Potential:
     sources = ()
     if meta["source_model"] == "point" and isinstance(meta.get("sources"), list):
         sources = tuple(_endpoint_from(e) for e in meta["sources"])
-    _check_solved(path, phi, free, sinks, grid, meta["phi_sha256"], "'phi'")
+    radius = meta.get("robot_radius_cells", 0.0)
+    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not (
+            math.isfinite(radius) and radius >= 0):
+        raise _fail(path, f"meta.robot_radius_cells must be a number of at least 0 "
+                          f"(got {radius!r:.40})")
+    space, space_grid = free, grid
+    if radius > 0:
+        if "point_cfree" not in members or not isinstance(meta.get("point_cfree_sha256"), str):
+            raise _fail(path, "a potential for robots of a radius needs 'point_cfree' and "
+                              "meta.point_cfree_sha256")
+        space = members["point_cfree"].read()
+        if mask_digest(space) != meta["point_cfree_sha256"]:
+            raise _fail(path, "'point_cfree' does not match its meta.point_cfree_sha256 "
+                              "(the file was altered or damaged)")
+        if np.any(space & ~free):
+            raise _fail(path, "'point_cfree' has cells that are not free on the map")
+        space_grid = grid.with_free(space)
+    _check_solved(path, phi, space, sinks, space_grid, meta["phi_sha256"], "'phi'")
     info = {k: meta[k] for k in INFO_KEYS if k in meta}
-    return Potential(phi=phi, grid=grid, frame=frame, sinks=sinks, sources=sources,
-                     source_model=meta["source_model"], info=info)
+    return grid, Potential(phi=phi, grid=space_grid, frame=frame, sinks=sinks, sources=sources,
+                           source_model=meta["source_model"], info=info), float(radius)
 
 
 def _endpoint_from(e: dict) -> Endpoint:

@@ -140,10 +140,12 @@ def test_paths_layer_changes_path_cells_and_almost_nothing_else(room, room_paths
 def test_each_path_gets_its_own_colour(room, room_paths):
     img = px(draw(room, room_paths, scale=6, layers="paths", legend="none"))
     for i, p in enumerate(room_paths):
-        j = len(p.x) // 2
-        # a pixel on the middle of a segment of the path
-        mx, my = (p.x[j] + p.x[j - 1]) / 2, (p.y[j] + p.y[j - 1]) / 2
-        c = img[int((my + 0.5) * 6), int((mx + 0.5) * 6)]
+        # a pixel on the middle of a segment of the path, the one farthest from the others
+        mx, my = (p.x[1:] + p.x[:-1]) / 2, (p.y[1:] + p.y[:-1]) / 2
+        others = np.concatenate([np.stack([q.x, q.y], 1) for q in room_paths if q is not p])
+        far = np.hypot(mx[:, None] - others[:, 0], my[:, None] - others[:, 1]).min(axis=1)
+        j = int(np.argmax(far))
+        c = img[int((my[j] + 0.5) * 6), int((mx[j] + 0.5) * 6)]
         assert tuple(c) == PALETTE[i]
 
 

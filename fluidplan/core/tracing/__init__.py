@@ -12,8 +12,9 @@
 from .field import DescentField
 from .route import route_costs, route_successor
 from .streamline import walk_streamlines
-from .tighten import resample, tighten
+from .tighten import MARGIN, Keep, centre, resample, resample_poses, tighten
 from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
-           "tighten", "resample", "route_costs", "route_successor"]
+           "tighten", "resample", "resample_poses", "route_costs", "route_successor", "Keep",
+           "centre", "MARGIN"]

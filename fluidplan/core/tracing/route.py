@@ -8,15 +8,19 @@ that prefers clearance, the analogue of a Nav2 inflation layer:
 
 * a move costs its length times ``1 + weight q²``, where ``q`` is how far the
   cells it joins reach into the preferred margin: ``q = (R + C - d) / C``
-  clipped to ``[0, 1]`` for a cell whose centre is ``d`` from the nearest wall,
+  clipped to ``[0, 1]`` for a cell whose points reach ``d`` from the nearest wall,
   ``R`` the robot's radius and ``C`` the preferred clearance;
 * so a route keeps ``C`` from the walls where the free space allows, keeps to
   the middle of a passage narrower than that, and is never refused because of
   it.
 
-One Dijkstra from the sinks over the 8-connected cells (a diagonal move only
-between two free side cells, as everywhere) gives every cell its next cell on
-its route, so tracing a start is a walk along a pointer table, like SFM's.
+One Dijkstra from the sinks over the cells gives every cell its next cell on its
+route, so tracing a start is a walk along a pointer table, like SFM's.  The
+moves are the 8 neighbours (a diagonal only between two free side cells, as
+everywhere) and the 8 knight's moves (through the 4 cells the segment
+crosses): 16 directions make route lengths within 2.7% of the Euclidean ones
+instead of 8.2%, so a route rarely picks the longer of two ways round.  The
+route is then pulled taut (:mod:`.tighten`).
 """
 
 from __future__ import annotations
@@ -31,42 +35,78 @@ from .field import MOVES, STEP_LEN
 __all__ = ["CLEARANCE_WEIGHT", "route_costs", "route_successor"]
 
 #: How much dearer a move along a wall is than one in the open (``1 + weight`` times).
-CLEARANCE_WEIGHT = 3.0
+CLEARANCE_WEIGHT = 50.0
+
+
+#: How far off its cell centre a route's vertex may move to gain clearance (cells): the
+#: centring step (:func:`.tighten.centre`) realises what a cell offers within this reach.
+CENTRE_REACH = 0.5
 
 
 def route_costs(clearance: np.ndarray, radius: float, prefer: float,
                 weight: float = CLEARANCE_WEIGHT) -> np.ndarray:
-    """The cost per unit length of passing each cell: ``1 + weight q²`` (see the module)."""
+    """The cost per unit length of passing each cell: ``1 + weight q²`` (see the module).
+
+    ``clearance`` is each cell centre's; a cell is charged for the clearance a
+    point within :data:`CENTRE_REACH` of its centre can have (its centre's plus
+    the reach, by the 1-Lipschitz bound), since the route's vertices are centred
+    before they are pulled taut: a corridor an even number of cells wide has its
+    middle between two rows of centres, and is not dearer than an odd one.
+    """
     if prefer <= 0:
         return np.ones(clearance.shape)
-    q = np.clip((radius + prefer - clearance) / prefer, 0.0, 1.0)
+    q = np.clip((radius + prefer - clearance - CENTRE_REACH) / prefer, 0.0, 1.0)
     return 1.0 + weight * q * q
 
 
+#: The knight's moves (dr, dc) and the two cells besides the ends each one crosses.
+KNIGHT = [((dr, dc), ((0, int(np.sign(dc))), (dr, dc - int(np.sign(dc)))) if abs(dc) == 2
+           else ((int(np.sign(dr)), 0), (dr - int(np.sign(dr)), dc)))
+          for dr, dc in ((1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1))]
+
+
 def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
-                    cost: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    cost: np.ndarray | None = None, move_ok=None) -> tuple[np.ndarray, np.ndarray]:
     """Next cell (flat index, -1 at a sink or where none) on every cell's cheapest route.
 
     ``solved`` marks the cells a route may use; ``cost`` is the cost per unit
     length of each cell (1 everywhere by default), a move paying the mean of
-    its two cells.  Returns ``(successor, route cost)``.
+    the cells it passes.  ``move_ok(src, dst, length)``, if given, keeps only
+    the moves between those flat cells that it accepts (a disc robot's moves
+    must keep its radius from the walls all along).  Returns ``(successor,
+    route cost)``.
     """
     h, w = solved.shape
     n = h * w
     cost = np.ones((h, w)) if cost is None else np.asarray(cost, dtype=np.float64)
-    pad = np.pad(solved, 1)
-    pcost = np.pad(cost, 1, constant_values=np.inf)
+    pad = np.pad(solved, 2)
+    pcost = np.pad(cost, 2, constant_values=np.inf)
     rows_l, cols_l, data_l = [], [], []
     flat = np.arange(n).reshape(h, w)
-    for k, (dr, dc) in enumerate(MOVES):
-        ok = solved & pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]
-        if dr and dc:
-            ok &= pad[1 + dr:1 + dr + h, 1:1 + w] & pad[1:1 + h, 1 + dc:1 + dc + w]
+
+    def at(a, dr, dc):                     # the padded array seen from every cell, shifted
+        return a[2 + dr:2 + dr + h, 2 + dc:2 + dc + w]
+
+    moves = [((dr, dc), STEP_LEN[k], [(dr, 0), (0, dc)] if dr and dc else [])
+             for k, (dr, dc) in enumerate(MOVES)]
+    moves += [(m, float(np.hypot(*m)), list(cross)) for m, cross in KNIGHT]
+    for (dr, dc), length, cross in moves:
+        ok = solved & at(pad, dr, dc)
+        for cr, cc in cross:
+            ok &= at(pad, cr, cc)
         src = flat[ok]
+        dst = src + dr * w + dc
+        # a move pays the mean cost of the cells it passes: its ends, and the two a knight's
+        # move crosses (a diagonal only touches its side cells' shared corner)
+        crossed = cross if abs(dr) + abs(dc) == 3 else []
+        mean = (cost[ok] + at(pcost, dr, dc)[ok]
+                + sum(at(pcost, cr, cc)[ok] for cr, cc in crossed)) / (2 + len(crossed))
+        if move_ok is not None:
+            good = move_ok(src, dst, length)
+            src, dst, mean = src[good], dst[good], mean[good]
         rows_l.append(src)
-        cols_l.append(src + dr * w + dc)
-        mean = 0.5 * (cost[ok] + pcost[1 + dr:1 + dr + h, 1 + dc:1 + dc + w][ok])
-        data_l.append(STEP_LEN[k] * mean)
+        cols_l.append(dst)
+        data_l.append(length * mean)
     rows = np.concatenate(rows_l)
     cols = np.concatenate(cols_l)
     data = np.concatenate(data_l)

@@ -1,30 +1,86 @@
 """Pulling traced paths taut, and spacing their poses.
 
 A traced path is *tightened* by removing vertices while the straight segment
-that replaces them touches no blocked cell: the path is pulled taut inside its
-own corridor and keeps its homotopy.  Every kept segment is a valid straight
-motion (:func:`fluidplan.core.collision.segments_valid`), so the path stays
-valid.
+that replaces them touches no blocked cell (and keeps the clearance asked,
+:class:`Keep`): the path is pulled taut inside its own corridor and keeps its
+homotopy.  Its vertices may then be *relaxed* off the cell centres toward the
+line between their neighbours, the way a string pulled taut wraps round the
+corners.  Every kept segment is a valid straight motion
+(:func:`fluidplan.core.collision.segments_valid`, and
+:meth:`~fluidplan.core.clearance.ClearanceMap.segments_clear`), so the path
+stays valid.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..clearance import ClearanceMap
 from ..collision import BlockedFeatures, segments_valid
 from ..grid import wrap_degrees
 
-__all__ = ["tighten", "resample", "resample_poses"]
+__all__ = ["Keep", "tighten", "centre", "resample", "resample_poses"]
 
 
-def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarray]
+@dataclass(frozen=True, eq=False)
+class Keep:
+    """The clearance every segment of a path keeps while it is pulled taut (cells).
+
+    More than ``floor`` always (a disc robot's radius; at 0 the strict rule of
+    :func:`~fluidplan.core.collision.segments_valid`: no touching), and at least
+    ``min(prefer, what the traced path had there)``: tightening never brings a
+    path nearer a wall than its route kept, up to the preferred clearance.
+    """
+
+    cmap: ClearanceMap
+    floor: float = 0.0
+    prefer: float = 0.0
+
+
+def _needs(keep: Keep | None, cat: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """The clearance each segment (vertex i to i + 1) must keep; 0 after a path's last vertex."""
+    need = np.zeros(cat.shape[0])
+    if keep is None:
+        return need
+    seg = np.flatnonzero(~last)
+    need[seg] = keep.floor + MARGIN
+    if keep.prefer > 0:
+        a, b = cat[seg], cat[seg + 1]
+        had = keep.cmap.segment_clearance(a[:, 0], a[:, 1], b[:, 0], b[:, 1], cap=keep.prefer)
+        need[seg] = np.maximum(np.minimum(had, keep.prefer), need[seg])
+    return need
+
+
+def _valid(obstacles: BlockedFeatures, keep: Keep | None, a: np.ndarray, b: np.ndarray,
+           need: np.ndarray) -> np.ndarray:
+    ok = segments_valid(obstacles, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+    if keep is not None and ok.any() and (need > 0).any():
+        sel = np.flatnonzero(ok & (need > 0))
+        ok[sel] = keep.cmap.segments_clear(a[sel, 0], a[sel, 1], b[sel, 0], b[sel, 1],
+                                           need[sel])
+    return ok
+
+
+#: How much more than the floor every segment a tightening makes keeps (cells): the floor
+#: itself is touching, and a path is written with its col, row rounded to 3 decimals (up to
+#: 7.1e-4 cells off), so what it keeps must survive that as written.
+MARGIN = 2e-3
+
+
+def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarray],
+            keep: Keep | None = None, *, relax: bool = False
             ) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Pull every path taut inside its corridor by removing vertices.
+    """Pull every path taut inside its corridor by removing vertices (and moving them).
 
     Repeatedly, for alternating interior vertices of every path at once, the
-    vertex is dropped when the segment joining its neighbours touches no
-    blocked cell.  The end points never move; each kept segment is a valid
-    straight motion, so the path stays valid and keeps its homotopy.
+    vertex is dropped when the segment joining its neighbours is a valid
+    motion that keeps what ``keep`` asks.  With ``relax``, the vertices left
+    are then moved toward the straight line between their neighbours as far as
+    both segments stay valid (a string pulled taut round the corners, off the
+    cell centres), and dropped again where that makes them redundant.  The end
+    points never move; the path stays valid and keeps its homotopy.
     """
     if not xs:
         return [], []
@@ -32,34 +88,192 @@ def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarra
     lens = np.array([p.shape[0] for p in parts])
     cat = np.concatenate(parts, axis=0)
     pid = np.repeat(np.arange(len(parts)), lens)
+    last = np.concatenate([pid[1:] != pid[:-1], [True]])
+    need = _needs(keep, cat, last)
+    cat, pid, need = _remove(obstacles, keep, cat, pid, need)
+    if relax:
+        cat = _relax(obstacles, keep, cat, pid, need)
+        cat, pid, need = _remove(obstacles, keep, cat, pid, need)
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(pid, minlength=len(parts)))])
+    return ([cat[bounds[i]:bounds[i + 1], 0].copy() for i in range(len(parts))],
+            [cat[bounds[i]:bounds[i + 1], 1].copy() for i in range(len(parts))])
+
+
+#: Centring: the offsets (cells) a vertex of a traced path may move by, in 8 directions.
+_CENTRE_STEPS = (0.5, 0.25)
+
+
+def centre(keep: Keep, xs: list[np.ndarray], ys: list[np.ndarray]
+           ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Move the inner vertices of cell-centre paths off the centres to more clearance.
+
+    A passage's middle often lies between two rows of cell centres (a corridor
+    an even number of cells wide); a route through centres then keeps half a
+    cell less than the passage allows.  Each inner vertex nearer a wall than
+    ``keep.prefer`` moves by up to half a cell to the point of the most clearance
+    (up to ``prefer``) among 16 nearby offsets, where both its segments stay
+    valid; what the path keeps after that is what tightening keeps.
+    """
+    if not xs or keep.prefer <= 0:
+        return xs, ys
+    cmap = keep.cmap
+    sizes = [x.size for x in xs]
+    x = np.concatenate(xs).astype(np.float64)
+    y = np.concatenate(ys).astype(np.float64)
+    pid = np.repeat(np.arange(len(xs)), sizes)
+    first, last, _ = _ends(pid)
+    here = cmap.points(x, y)
+    v = np.flatnonzero(~first & ~last & (here < keep.prefer))
+    if v.size:
+        best = np.minimum(here[v], keep.prefer)
+        bx, by = x[v].copy(), y[v].copy()
+        angles = np.arange(8) * (np.pi / 4)
+        for step in _CENTRE_STEPS:
+            for ang in angles:
+                qx = x[v] + step * np.cos(ang)
+                qy = y[v] + step * np.sin(ang)
+                gain = np.minimum(cmap.points(qx, qy), keep.prefer)
+                better = gain > best + 1e-9
+                bx, by, best = np.where(better, qx, bx), np.where(better, qy, by), \
+                    np.where(better, gain, best)
+        moved = (bx != x[v]) | (by != y[v])
+        v, bx, by = v[moved], bx[moved], by[moved]
+        # a move must leave both segments valid; a vertex whose neighbour moved as well is
+        # checked against the neighbour's new place
+        nx, ny = x.copy(), y.copy()
+        nx[v], ny[v] = bx, by
+        for _ in range(3):
+            a = np.stack([nx[v - 1], ny[v - 1]], 1)
+            q = np.stack([nx[v], ny[v]], 1)
+            b = np.stack([nx[v + 1], ny[v + 1]], 1)
+            floor = np.full(v.size, keep.floor + MARGIN)
+            ok = _valid(keep.cmap.obstacles, keep, a, q, floor) & \
+                _valid(keep.cmap.obstacles, keep, q, b, floor)
+            if ok.all():
+                break
+            nx[v[~ok]], ny[v[~ok]] = x[v[~ok]], y[v[~ok]]
+            v = v[ok]
+        x, y = nx, ny
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    return ([x[bounds[i]:bounds[i + 1]] for i in range(len(xs))],
+            [y[bounds[i]:bounds[i + 1]] for i in range(len(xs))])
+
+
+def _ends(pid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    first = np.concatenate([[True], pid[1:] != pid[:-1]])
+    last = np.concatenate([pid[1:] != pid[:-1], [True]])
+    local = np.arange(pid.size) - np.maximum.accumulate(np.where(first, np.arange(pid.size), 0))
+    return first, last, local
+
+
+def _remove(obstacles, keep, cat, pid, need):
     # a vertex whose test failed is not tried again until a neighbour of it goes
     stale = np.zeros(cat.shape[0], dtype=bool)
     parity = 0
     quiet_rounds = 0
     while quiet_rounds < 2 and cat.shape[0]:
-        first = np.concatenate([[True], pid[1:] != pid[:-1]])
-        last = np.concatenate([pid[1:] != pid[:-1], [True]])
-        local = np.arange(cat.shape[0]) - np.maximum.accumulate(
-            np.where(first, np.arange(cat.shape[0]), 0))
+        first, last, local = _ends(pid)
         cand = np.flatnonzero(~first & ~last & ((local % 2) == parity) & ~stale)
         removed = 0
         if cand.size:
-            a, b = cat[cand - 1], cat[cand + 1]
-            ok = segments_valid(obstacles, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+            joined = np.minimum(need[cand - 1], need[cand])
+            ok = _valid(obstacles, keep, cat[cand - 1], cat[cand + 1], joined)
             stale[cand[~ok]] = True
             removed = int(ok.sum())
             if removed:
                 gone = cand[ok]
+                need[gone - 1] = joined[ok]
                 stale[gone - 1] = False
                 stale[gone + 1] = False
-                keep = np.ones(cat.shape[0], dtype=bool)
-                keep[gone] = False
-                cat, pid, stale = cat[keep], pid[keep], stale[keep]
+                kept = np.ones(cat.shape[0], dtype=bool)
+                kept[gone] = False
+                cat, pid, stale, need = cat[kept], pid[kept], stale[kept], need[kept]
         quiet_rounds = quiet_rounds + 1 if removed == 0 else 0
         parity ^= 1
-    bounds = np.concatenate([[0], np.cumsum(np.bincount(pid, minlength=len(parts)))])
-    return ([cat[bounds[i]:bounds[i + 1], 0].copy() for i in range(len(parts))],
-            [cat[bounds[i]:bounds[i + 1], 1].copy() for i in range(len(parts))])
+    return cat, pid, need
+
+
+#: Relaxation: passes over the vertices, and bisections of each vertex's move.
+_RELAX_PASSES = 40
+_RELAX_BISECTIONS = 8
+
+
+def _relax(obstacles, keep, cat, pid, need):
+    """Move each interior vertex toward the chord of its neighbours, as far as both of its
+    segments stay valid (the largest fraction found by bisection), alternate vertices at a
+    time, until nothing of its path moves (each path on its own: a batch gives what one by
+    one gives)."""
+    cat = cat.copy()
+    first, last, local = _ends(pid)
+    inner = ~first & ~last
+    active = np.ones(int(pid.max(initial=-1)) + 1, dtype=bool)
+    for _ in range(_RELAX_PASSES):
+        moved = np.zeros(active.size)
+        for parity in (0, 1):
+            v = np.flatnonzero(inner & ((local % 2) == parity) & active[pid])
+            if v.size == 0:
+                continue
+            if keep is not None:
+                np.maximum.at(moved, pid[v], _snap(obstacles, keep, cat, v, need))
+            a, p, b = cat[v - 1], cat[v], cat[v + 1]
+            ab = b - a
+            ll = (ab * ab).sum(axis=1)
+            t = np.clip(((p - a) * ab).sum(axis=1) / np.where(ll > 0, ll, 1.0), 0.0, 1.0)
+            target = a + t[:, None] * ab
+            lo = np.zeros(v.size)                 # a fraction known to be valid
+            hi = np.ones(v.size)                  # the fraction to try
+            for _k in range(_RELAX_BISECTIONS):
+                q = p + hi[:, None] * (target - p)
+                ok = (_valid(obstacles, keep, a, q, need[v - 1])
+                      & _valid(obstacles, keep, q, b, need[v]))
+                lo = np.where(ok, hi, lo)
+                if ok.all():
+                    break
+                hi = np.where(ok, hi, 0.5 * (lo + hi))
+            move = lo[:, None] * (target - p)
+            cat[v] = p + move
+            np.maximum.at(moved, pid[v], np.abs(move).max(axis=1))
+        active &= moved >= 1e-4
+        if not active.any():
+            break
+    return cat
+
+
+#: Snapping: how far from a vertex (beyond its segments' clearance) corners are looked for,
+#: how many, and the offsets (in units of that clearance) tried out from a corner along its
+#: outward diagonal: on it at 90 degree turns, a little farther at sharper ones.
+_SNAP_REACH = 2.0
+_SNAP_CORNERS = 4
+_SNAP_OFFSETS = (1.0, 1.1, 1.42)
+
+
+def _snap(obstacles, keep, cat, v, need) -> np.ndarray:
+    """Move vertices ``v`` onto a nearby convex corner of the walls (offset outward by their
+    segments' clearance) where that is valid and shortens the path: the taut path bends
+    only at corners, and moving toward the chord alone can jam between two of them.
+    Returns how far each vertex moved (the larger coordinate change)."""
+    a, p, b = cat[v - 1], cat[v], cat[v + 1]
+    clear = np.maximum(need[v - 1], need[v])
+    cx, cy, ox, oy = keep.cmap.convex_corners(p[:, 0], p[:, 1], _SNAP_REACH + clear.max(),
+                                              _SNAP_CORNERS)
+    here = np.hypot(*(p - a).T) + np.hypot(*(b - p).T)
+    best = here.copy()
+    pick = p.copy()
+    for j in range(cx.shape[1]):
+        for f in _SNAP_OFFSETS:
+            off = f * clear                          # at least MARGIN: never on the corner
+            q = np.stack([cx[:, j] + off * ox[:, j], cy[:, j] + off * oy[:, j]], axis=1)
+            length = np.hypot(*(q - a).T) + np.hypot(*(b - q).T)
+            try_ = np.flatnonzero(np.isfinite(length) & (length < best - 1e-9))
+            if try_.size == 0:
+                continue
+            ok = (_valid(obstacles, keep, a[try_], q[try_], need[v[try_] - 1])
+                  & _valid(obstacles, keep, q[try_], b[try_], need[v[try_]]))
+            won = try_[ok]
+            best[won] = length[won]
+            pick[won] = q[won]
+    cat[v] = pick
+    return np.abs(pick - p).max(axis=1, initial=0.0)
 
 
 def _drop_collinear(p: np.ndarray) -> np.ndarray:

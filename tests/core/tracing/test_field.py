@@ -113,7 +113,46 @@ def test_the_shortest_route_goes_round_the_short_way_where_the_descent_does_not(
     assert cells[-1] == (0, 4)
     assert all(c <= 4 for _, c in cells)                   # never right of the centre
     assert (4, 0) in cells                                  # through the left gap
-    # the octile length by hand: two diagonals to (5, 1); the corner of the wall forbids the
-    # diagonals into and out of the gap (4, 0), so three axis steps to (3, 0); three
-    # diagonals to (0, 3) and one step to the sink: 5 sqrt(2) + 4
-    assert abs(cost[7 * w + 3] - (5 * np.sqrt(2) + 4)) < 1e-12
+    # the route's cost is the shortest over the 16 moves, by a plain heap Dijkstra written
+    # from the rule (a diagonal needs both side cells free, a knight's move the two cells its
+    # segment crosses), shorter than the octile length by hand: two diagonals to (5, 1), three
+    # axis steps through the gap to (3, 0), three diagonals to (0, 3) and one step
+    assert abs(cost[7 * w + 3] - _heap_route_cost(free, (0, 4), (7, 3))) < 1e-9
+    assert cost[7 * w + 3] < 5 * np.sqrt(2) + 4
+
+
+def _heap_route_cost(free, sink, start):
+    import heapq
+    h, w = free.shape
+
+    def ok(r, c):
+        return 0 <= r < h and 0 <= c < w and free[r, c]
+
+    moves = []
+    for dr in (-2, -1, 0, 1, 2):
+        for dc in (-2, -1, 0, 1, 2):
+            if (dr, dc) == (0, 0) or abs(dr) == abs(dc) == 2 or {abs(dr), abs(dc)} == {0, 2}:
+                continue
+            if abs(dr) + abs(dc) == 3:          # knight: the two cells the segment crosses
+                sr, sc = (int(np.sign(dr)), 0) if abs(dr) == 2 else (0, int(np.sign(dc)))
+                cross = [(sr, sc), (dr - sr, dc - sc)]
+            elif dr and dc:
+                cross = [(dr, 0), (0, dc)]
+            else:
+                cross = []
+            moves.append((dr, dc, cross))
+    best = {sink: 0.0}
+    heap = [(0.0, sink)]
+    while heap:
+        d, (r, c) = heapq.heappop(heap)
+        if (r, c) == start:
+            return d
+        if d > best[(r, c)]:
+            continue
+        for dr, dc, cross in moves:
+            if ok(r + dr, c + dc) and all(ok(r + a, c + b) for a, b in cross):
+                nd = d + float(np.hypot(dr, dc))
+                if nd < best.get((r + dr, c + dc), np.inf):
+                    best[(r + dr, c + dc)] = nd
+                    heapq.heappush(heap, (nd, (r + dr, c + dc)))
+    return np.inf

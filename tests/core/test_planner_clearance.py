@@ -1,0 +1,133 @@
+"""Radius and clearance of point robots (issue 12 §3), checked by a brute-force distance.
+
+Every clearance here is measured by :func:`tests.helpers.path_clearance` (a
+plain loop over the blocked squares), never by the planner's own
+``core.clearance``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from fluidplan import gallery
+from fluidplan.api import plan
+from fluidplan.core.path import Status
+from fluidplan.core.problem import PlannerOptions
+from tests.builders import robots_at, solved_on
+from tests.helpers import check_path, path_clearance, path_length
+
+# a path is written with col/row to 3 decimals: what it keeps holds to that
+WRITTEN = 1e-3
+
+
+def _room_with_pillar():
+    """A 40 x 60 room, a 10 x 10 pillar in the middle."""
+    free = np.ones((40, 60), bool)
+    free[15:25, 25:35] = False
+    return free
+
+
+def test_a_disc_path_keeps_its_radius_all_along_and_reports_what_it_keeps():
+    free = _room_with_pillar()
+    radius = 3.0
+    sol = solved_on(free, (20, 55), robot_radius=radius)
+    (p,) = plan(sol, robots_at([(4.0, 20.0)]), planner=PlannerOptions(clearance=0.0))
+    assert p.status is Status.REACHED
+    exact = path_clearance(free, p.x, p.y)
+    assert exact > radius - WRITTEN
+    # min_clearance is what the disc keeps: the polyline's clearance less the radius
+    assert p.min_clearance == pytest.approx(exact - radius, abs=1e-6)
+    # pulled taut round the pillar at the radius: no longer than the way round the inflated
+    # pillar by its corner arcs, the straight line's 51 cells plus a little
+    assert path_length(p.x, p.y) < 56.0
+
+
+def test_a_start_closer_than_the_radius_to_a_wall_is_blocked_with_its_reason():
+    free = _room_with_pillar()
+    sol = solved_on(free, (20, 55), robot_radius=3.0)
+    (p,) = plan(sol, robots_at([(1.0, 20.0)]))          # 1.5 cells from the left wall
+    assert p.status is Status.START_BLOCKED
+    assert "radius" in p.reason
+
+
+def test_a_gap_narrower_than_the_disc_is_never_taken():
+    # two rooms, a 3-wide gap and a 9-wide door far round: a disc of radius 2 must use the door
+    free = np.zeros((40, 60), bool)
+    free[1:39, 1:29] = True
+    free[1:39, 31:59] = True
+    free[5:8, 29:31] = True            # 3 wide
+    free[28:37, 29:31] = True          # 9 wide
+    sol = solved_on(free, (6, 50), robot_radius=2.0)
+    (p,) = plan(sol, robots_at([(10.0, 6.0)]))
+    assert p.status is Status.REACHED
+    assert path_clearance(free, p.x, p.y) > 2.0 - WRITTEN
+    assert p.y.max() > 28                                  # through the door
+
+
+def test_clearance_is_kept_where_the_space_allows():
+    free = _room_with_pillar()
+    sol = solved_on(free, (20, 53))
+    (near,) = plan(sol, robots_at([(6.0, 20.0)]), planner=PlannerOptions(clearance=0.0))
+    (far,) = plan(sol, robots_at([(6.0, 20.0)]), planner=PlannerOptions(clearance=5.0))
+    assert near.status is far.status is Status.REACHED
+    assert path_clearance(free, near.x, near.y) < 0.1      # taut: grazes the pillar
+    # the room is 40 high, the pillar 10: 15 either side; start and goal 6.5 from the walls:
+    # 5 all along is possible
+    assert path_clearance(free, far.x, far.y) > 5.0 - 0.3
+    assert far.min_clearance == pytest.approx(path_clearance(free, far.x, far.y), abs=1e-6)
+    # a detour of the preferred margin, not a long way round
+    assert path_length(far.x, far.y) < 1.10 * path_length(near.x, near.y)
+
+
+def test_a_passage_narrower_than_the_clearance_is_taken_along_its_middle():
+    # two rooms joined by a corridor 4 cells wide and 20 long; the preferred clearance is 6
+    free = np.zeros((41, 71), bool)
+    free[1:40, 1:26] = True
+    free[1:40, 46:70] = True
+    free[19:23, 26:46] = True
+    sol = solved_on(free, (20, 60))
+    (p,) = plan(sol, robots_at([(10.0, 20.0)]), planner=PlannerOptions(clearance=6.0))
+    assert p.status is Status.REACHED                     # never a failure because of C
+    assert check_path(free, p.x, p.y) == []
+    # the middle of a 4-wide corridor is 2 from both walls
+    inside = (p.x > 28) & (p.x < 44)
+    assert inside.any() or (p.x.min() < 28 and p.x.max() > 44)
+    assert path_clearance(free, p.x, p.y) > 2.0 - 0.3
+
+
+def test_world_frame_default_clearance_is_the_documented_one():
+    from fluidplan.core.grid import Frame
+    from fluidplan.core.problem import DEFAULT_WORLD_CLEARANCE, default_clearance
+
+    assert DEFAULT_WORLD_CLEARANCE == pytest.approx(0.3)
+    assert default_clearance(Frame("world", 10, 0.05)) == pytest.approx(0.3 / 0.05)
+    assert default_clearance(Frame("grid", 10)) == 0.0
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), family=st.sampled_from(["rooms", "forest", "caves"]),
+       radius=st.sampled_from([0.0, 0.8, 1.5]), clearance=st.sampled_from([0.0, 2.0]))
+def test_every_reached_path_keeps_the_radius_as_written(seed, family, radius, clearance):
+    free = gallery.FAMILIES[family](48, 48, seed)
+    rng = np.random.default_rng(seed)
+    cells = np.argwhere(free)
+    goal = tuple(int(v) for v in cells[rng.integers(cells.size // 2)])
+    starts = [(float(c), float(r)) for r, c in cells[rng.integers(0, len(cells), 6)]]
+    try:
+        sol = solved_on(free, goal, robot_radius=radius)
+    except Exception as err:                              # the goal itself too near a wall
+        assert "radius" in str(err)
+        return
+    for p in plan(sol, robots_at(starts), planner=PlannerOptions(clearance=clearance)):
+        if p.status is not Status.REACHED:
+            assert p.status in (Status.START_BLOCKED, Status.UNREACHABLE) and p.reason
+            continue
+        xs, ys = np.round(p.x, 3), np.round(p.y, 3)      # as paths.csv writes them
+        assert check_path(free, xs, ys) == []
+        exact = path_clearance(free, xs, ys)
+        assert exact > radius or radius == 0.0
+        assert p.min_clearance == pytest.approx(path_clearance(free, p.x, p.y) - radius,
+                                                abs=1e-6)

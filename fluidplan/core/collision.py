@@ -235,7 +235,9 @@ class RowTables:
         self.shape = free.shape
         bp = np.pad(~free, 1, constant_values=True)
         col = np.arange(bp.shape[1], dtype=np.int32)
-        self.left = np.maximum.accumulate(np.where(bp, col, -1), axis=1).astype(np.int32)
+        # C order (RowTables(free.T) starts from a transposed view): every query ravels them
+        self.left = np.ascontiguousarray(
+            np.maximum.accumulate(np.where(bp, col, -1), axis=1), dtype=np.int32)
         right = np.where(bp, col, bp.shape[1])[:, ::-1]
         self.right = np.ascontiguousarray(np.minimum.accumulate(right, axis=1)[:, ::-1],
                                           dtype=np.int32)

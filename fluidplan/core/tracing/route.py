@@ -79,44 +79,63 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
     h, w = solved.shape
     n = h * w
     cost = np.ones((h, w)) if cost is None else np.asarray(cost, dtype=np.float64)
+    cflat = cost.ravel()
+    # the graph's nodes are the solved cells alone, numbered in row-major order
+    cells = np.flatnonzero(solved.ravel())
+    m = cells.size
+    node = np.full(n, -1, dtype=index_dtype(m))
+    node[cells] = np.arange(m)
     pad = np.pad(solved, 2)
-    pcost = np.pad(cost, 2, constant_values=np.inf)
-    rows_l, cols_l, data_l = [], [], []
-    flat = np.arange(n).reshape(h, w)
 
     def at(a, dr, dc):                     # the padded array seen from every cell, shifted
         return a[2 + dr:2 + dr + h, 2 + dc:2 + dc + w]
 
     moves = [((dr, dc), STEP_LEN[k], [(dr, 0), (0, dc)] if dr and dc else [])
              for k, (dr, dc) in enumerate(MOVES)]
-    moves += [(m, float(np.hypot(*m)), list(cross)) for m, cross in KNIGHT]
+    moves += [(mv, float(np.hypot(*mv)), list(cross)) for mv, cross in KNIGHT]
+    # which moves leave each node (True per node and move), then the CSR matrix written in
+    # place: node i's edges are in move order from indptr[i] on, no sort
+    valid = []
     for (dr, dc), length, cross in moves:
         ok = solved & at(pad, dr, dc)
         for cr, cc in cross:
             ok &= at(pad, cr, cc)
-        src = flat[ok]
-        dst = src + dr * w + dc
+        src = np.flatnonzero(ok.ravel()[cells])              # nodes
+        if move_ok is not None and src.size:
+            src = src[move_ok(cells[src], cells[src] + dr * w + dc, length)]
+        valid.append(src)
+    counts = np.zeros(m, dtype=np.int64)
+    for src in valid:
+        counts[src] += 1
+    itype = index_dtype(m, int(counts.sum()))
+    indptr = np.zeros(m + 1, dtype=itype)
+    np.cumsum(counts, out=indptr[1:])
+    indices = np.empty(int(indptr[-1]), dtype=itype)
+    data = np.empty(int(indptr[-1]))
+    filled = indptr[:-1].astype(np.int64)
+    for ((dr, dc), length, cross), src in zip(moves, valid, strict=True):
+        pos = filled[src]
+        filled[src] += 1
+        here = cells[src]
+        dst = here + dr * w + dc
+        indices[pos] = node[dst]
         # a move pays the mean cost of the cells it passes: its ends, and the two a knight's
         # move crosses (a diagonal only touches its side cells' shared corner)
         crossed = cross if abs(dr) + abs(dc) == 3 else []
-        mean = (cost[ok] + at(pcost, dr, dc)[ok]
-                + sum(at(pcost, cr, cc)[ok] for cr, cc in crossed)) / (2 + len(crossed))
-        if move_ok is not None:
-            good = move_ok(src, dst, length)
-            src, dst, mean = src[good], dst[good], mean[good]
-        rows_l.append(src)
-        cols_l.append(dst)
-        data_l.append(length * mean)
-    rows = np.concatenate(rows_l)
-    cols = np.concatenate(cols_l)
-    data = np.concatenate(data_l)
-    itype = index_dtype(n, rows.size)
-    graph = sp.csr_matrix((data, (rows.astype(itype), cols.astype(itype))), shape=(n, n))
-    sink_flat = np.array([r * w + c for r, c in sinks], dtype=np.int64)
+        total = cflat[here] + cflat[dst]
+        for cr, cc in crossed:
+            total += cflat[here + cr * w + cc]
+        data[pos] = length * total / (2 + len(crossed))
+    graph = sp.csr_matrix((data, indices, indptr), shape=(m, m))
+    sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
     # the moves are symmetric, so the tree of cheapest routes *from* the sinks gives each
     # cell its predecessor, which is its next cell on its cheapest route *to* a sink
-    dist, pred, _ = dijkstra(graph, directed=True, indices=sink_flat, min_only=True,
-                             return_predecessors=True)
-    succ = np.where(pred >= 0, pred, -1).astype(np.int64, copy=False)
-    succ[sink_flat] = -1
+    dist_n, pred, _ = dijkstra(graph, directed=True, indices=sink_nodes, min_only=True,
+                               return_predecessors=True)
+    succ = np.full(n, -1, dtype=np.int64)
+    has = pred >= 0
+    succ[cells[has]] = cells[pred[has]]
+    succ[cells[sink_nodes]] = -1
+    dist = np.full(n, np.inf)
+    dist[cells] = dist_n
     return succ, dist

@@ -55,12 +55,11 @@ def _needs(keep: Keep | None, cat: np.ndarray, last: np.ndarray) -> np.ndarray:
 
 def _valid(obstacles: BlockedFeatures, keep: Keep | None, a: np.ndarray, b: np.ndarray,
            need: np.ndarray) -> np.ndarray:
-    ok = segments_valid(obstacles, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
-    if keep is not None and ok.any() and (need > 0).any():
-        sel = np.flatnonzero(ok & (need > 0))
-        ok[sel] = keep.cmap.segments_clear(a[sel, 0], a[sel, 1], b[sel, 0], b[sel, 1],
-                                           need[sel])
-    return ok
+    """Which segments ``a -> b`` are valid motions keeping ``need`` (exact; ``need`` > 0
+    whenever ``keep`` is given, which implies touching nothing)."""
+    if keep is None:
+        return segments_valid(obstacles, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+    return keep.cmap.segments_clear(a[:, 0], a[:, 1], b[:, 0], b[:, 1], need)
 
 
 #: How much more than the floor every segment a tightening makes keeps (cells): the floor

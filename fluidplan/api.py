@@ -19,11 +19,13 @@ from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
+from .core.clearance import ClearanceMap
 from .core.grid import Frame
 from .core.path import PlannedPath, Status
 from .core.planner import MissingShapeError, Planner
 from .core.potential import Potential, estimate_solve_bytes, source_term
 from .core.problem import Endpoint, PlannerOptions, Problem, Robot, SolverOptions, SpeedOptions
+from .core.shapes.certificate import DiscCertificate
 from .core.shapes.cspace import ConfigurationSpace
 from .core.shapes.motion import ShapeMotionPlanner
 from .core.shapes.search import distance_to
@@ -112,10 +114,11 @@ def load_solution(path) -> Solution:
     return _load_solution(path)[0]
 
 
-def _shape_verdict(free, robot: Robot, goal_cell, spaces: dict) -> tuple[Status, str]:
+def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict) -> tuple[Status, str]:
     """What ``run`` will decide for a shaped robot: its configuration space and the lattice
-    search, without the potential."""
+    search, then the circumscribed-disc certificate, without the potential."""
     key = robot.shape.key
+    goal_cell = goal.cell
     if key not in spaces:
         cs = ConfigurationSpace(free, robot.shape)
         ok = not cs.too_big and cs.cfree[goal_cell]
@@ -123,8 +126,18 @@ def _shape_verdict(free, robot: Robot, goal_cell, spaces: dict) -> tuple[Status,
                        distance_to(cs.cfree, goal_cell) if ok else None)
     cs, motions, distance = spaces[key]
     if motions is None:
-        return Status.UNREACHABLE, "the robot fits in no heading at the goal"
-    return motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
+        verdict = Status.UNREACHABLE, "the robot fits in no heading at the goal"
+    else:
+        verdict = motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
+    if verdict[0] is not Status.REACHED:
+        cert_key = ("certificate", float(cs.fp.radius))
+        if cert_key not in spaces:
+            cmap = spaces.get("clearance_map") or ClearanceMap(free)
+            spaces["clearance_map"] = cmap
+            spaces[cert_key] = DiscCertificate(cmap, goal, cs.fp.radius)
+        if spaces[cert_key].path(robot.x, robot.y) is not None:
+            return Status.REACHED, ""
+    return verdict
 
 
 def check_scenario(scen: Scenario) -> dict:
@@ -155,7 +168,6 @@ def check_scenario(scen: Scenario) -> dict:
 
     starts = []
     spaces: dict = {}
-    goal_cell = problem.sinks[0].cell
     for r in scen.all_starts:
         lab = grid.region_of(r.cell)
         rr, cc = r.cell
@@ -166,7 +178,7 @@ def check_scenario(scen: Scenario) -> dict:
         elif lab not in goal_regions:
             status, reason = Status.UNREACHABLE, "the start's free region holds no goal"
         elif r.shape is not None:
-            status, reason = _shape_verdict(grid.free, r, goal_cell, spaces)
+            status, reason = _shape_verdict(grid.free, r, problem.sinks[0], spaces)
         else:
             status, reason = Status.REACHED, ""
         starts.append({"name": r.name, "at": point(r.x, r.y), "region": lab,

@@ -21,6 +21,7 @@ from .grid import cells_of, wrap_degrees
 from .path import PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
+from .shapes.certificate import DiscCertificate
 from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
@@ -28,11 +29,12 @@ from .shapes.search import distance_to
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
-    MARGIN,
     DescentField,
     Keep,
     centre,
+    disc_moves,
     resample,
+    resample_poses,
     route_costs,
     route_successor,
     successor_rule,
@@ -72,6 +74,7 @@ class Planner:
         self._routes: dict[int, np.ndarray] = {}
         self._shaped: dict[tuple, tuple] = {}
         self._cmap: ClearanceMap | None = None
+        self._certificates: dict[float, DiscCertificate] = {}
 
     @property
     def clearance_map(self) -> ClearanceMap:
@@ -99,28 +102,6 @@ class Planner:
             got, _ = route_successor(field.solved, potential.goal_cells, cost, move_ok)
             self._routes[id(potential)] = got
         return got
-
-    def _disc_moves(self, radius: float):
-        """Which moves between two cell centres keep more than ``radius`` from the walls: those
-        whose ends keep more than that plus half the move by the Lipschitz bound, and the
-        others by the exact test."""
-        if radius <= 0:
-            return None
-        cmap = self.clearance_map
-        d = cmap.field.ravel()
-        w = self.solution.grid.width
-
-        def ok(src, dst, length):
-            sure = np.minimum(d[src], d[dst]) - 0.5 * length > radius + MARGIN
-            out = sure.copy()
-            doubt = np.flatnonzero(~sure)
-            if doubt.size:
-                r0, c0 = np.divmod(src[doubt], w)
-                r1, c1 = np.divmod(dst[doubt], w)
-                out[doubt] = cmap.segments_clear(c0, r0, c1, r1, radius + MARGIN)
-            return out
-
-        return ok
 
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
         """A :class:`PlannedPath` for every robot (grid frame), in order."""
@@ -214,7 +195,7 @@ class Planner:
         else:
             cells = np.array([rb.cell[0] * w + rb.cell[1] for rb in robots], dtype=np.int64)
             route = (self.route(potential, self.clearance_map.field, radius,
-                                self._disc_moves(radius))
+                                disc_moves(self.clearance_map, radius))
                      if method == "shortest" else None)
             seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho, route),
                                       steps_cap)
@@ -322,11 +303,16 @@ class Planner:
             r, c = rb.cell
             tr = time.perf_counter()
             if not space.cfree[r, c]:
-                out.append(failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped",
+                # the lattice's cell is too tight; the exact disc may still fit and connect
+                cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
+                out.append(cert if cert is not None else
+                           failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped",
                                        "no collision-free heading at the start"))
                 continue
             if cpot is None or not np.isfinite(cpot.phi[r, c]):
-                out.append(failed_path(rb, Status.UNREACHABLE, "shaped",
+                cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
+                out.append(cert if cert is not None else
+                           failed_path(rb, Status.UNREACHABLE, "shaped",
                                        space.reason or NOT_CONNECTED))
                 continue
             field = self.field(cpot)
@@ -341,6 +327,14 @@ class Planner:
             info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
                     "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
+                # the lattice is coarser than the map: where the robot's circumscribed disc
+                # connects start and goal, it reaches the goal by the disc's path
+                cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
+                if cert is not None:
+                    cert.info = {**info, **cert.info}
+                    out.append(cert)
+                    continue
+            if res.status != Status.REACHED:
                 p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
                 p.theta = res.theta
                 p.fallbacks = res.searches
@@ -348,6 +342,8 @@ class Planner:
                 out.append(p)
                 continue
             x, y, th = res.x, res.y, res.theta
+            if self.options.spacing:
+                x, y, th = resample_poses(x, y, th, self.options.spacing, cs.fp.radius)
             rr, cc = cells_of(x, y)
             phi = _phi_at_cells(field, np.clip(rr, 0, field.h - 1), np.clip(cc, 0, field.w - 1))
             # time: a turn on the spot takes as long as its farthest point's arc
@@ -369,6 +365,35 @@ class Planner:
             p.info.setdefault("shape_seconds", time.perf_counter() - t0)
         return out
 
+
+    def _disc_certificate(self, rb: Robot, fp, seconds: float) -> PlannedPath | None:
+        """The robot on its circumscribed disc's path (:mod:`.shapes.certificate`), or None
+        where that disc does not connect its start to the goal."""
+        rc = float(fp.radius)
+        cert = self._certificates.get(rc)
+        if cert is None:
+            cert = self._certificates[rc] = DiscCertificate(
+                self.clearance_map, self.solution.point.sinks[0], rc, self.options.clearance)
+        got = cert.poses(rb.x, rb.y, rb.theta, self.options.spacing)
+        if got is None:
+            return None
+        x, y, th = got
+        field = self.field(self.solution.point)
+        rr, cc = cells_of(x, y)
+        phi = _phi_at_cells(field, np.clip(rr, 0, field.h - 1), np.clip(cc, 0, field.w - 1))
+        dth = np.radians(np.abs(wrap_degrees(np.diff(th))))
+        eff = np.maximum(np.hypot(np.diff(x), np.diff(y)), dth * rc)
+        cum = np.concatenate([[0.0], np.cumsum(eff)])
+        spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
+                                field.reference_gradient, self.solution.frame.cell_size)
+        clear = footprint_clearance(self.solution.grid.free, fp.outline, x, y, th)
+        sink = cert.goal
+        p = PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
+                        speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
+                        seconds=seconds, min_clearance=clear, fallbacks=1, method="shaped",
+                        shape=rb.shape)
+        p.info["how"] = "circumscribed disc"
+        return p
 
 def _phi_at_cells(field: DescentField, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     """φ of the cells (NaN where not solved)."""

@@ -10,11 +10,12 @@
 """
 
 from .field import DescentField
-from .route import route_costs, route_successor
+from .route import disc_moves, route_costs, route_successor
 from .streamline import walk_streamlines
 from .tighten import MARGIN, Keep, centre, resample, resample_poses, tighten
 from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
            "tighten", "resample", "resample_poses", "route_costs", "route_successor", "Keep",
-           "centre", "MARGIN"]
+           "centre", "MARGIN",
+           "disc_moves"]

@@ -31,8 +31,9 @@ from scipy.sparse.csgraph import dijkstra
 
 from ..indexing import index_dtype
 from .field import MOVES, STEP_LEN
+from .tighten import MARGIN
 
-__all__ = ["CLEARANCE_WEIGHT", "route_costs", "route_successor"]
+__all__ = ["CLEARANCE_WEIGHT", "route_costs", "route_successor", "disc_moves"]
 
 #: How much dearer a move along a wall is than one in the open (``1 + weight`` times).
 CLEARANCE_WEIGHT = 50.0
@@ -139,3 +140,27 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
     dist = np.full(n, np.inf)
     dist[cells] = dist_n
     return succ, dist
+
+
+def disc_moves(cmap, radius: float, margin: float = MARGIN):
+    """``move_ok`` for a disc of ``radius`` (cells) on the :class:`~..clearance.ClearanceMap`
+    ``cmap``: the moves between two cell centres that keep more than ``radius + margin``
+    from the walls all along.  Those whose ends keep that plus half the move pass by the
+    Lipschitz bound, the others by the exact segment test.  ``None`` for a point."""
+    if radius <= 0:
+        return None
+    d = cmap.field.ravel()
+    w = cmap.field.shape[1]
+    need = radius + margin
+
+    def ok(src, dst, length):
+        sure = np.minimum(d[src], d[dst]) - 0.5 * length > need
+        out = sure.copy()
+        doubt = np.flatnonzero(~sure)
+        if doubt.size:
+            r0, c0 = np.divmod(src[doubt], w)
+            r1, c1 = np.divmod(dst[doubt], w)
+            out[doubt] = cmap.segments_clear(c0, r0, c1, r1, need)
+        return out
+
+    return ok

@@ -62,6 +62,14 @@ def _valid(obstacles: BlockedFeatures, keep: Keep | None, a: np.ndarray, b: np.n
     return keep.cmap.segments_clear(a[:, 0], a[:, 1], b[:, 0], b[:, 1], need)
 
 
+def _both_valid(obstacles, keep, a, q, b, need_aq, need_qb) -> np.ndarray:
+    """Which vertices ``q`` leave both segments ``a -> q`` and ``q -> b`` valid (one query)."""
+    n = q.shape[0]
+    ok = _valid(obstacles, keep, np.concatenate([a, q]), np.concatenate([q, b]),
+                np.concatenate([need_aq, need_qb]))
+    return ok[:n] & ok[n:]
+
+
 #: How much more than the floor every segment a tightening makes keeps (cells): the floor
 #: itself is touching, and a path is written with its col, row rounded to 3 decimals (up to
 #: 7.1e-4 cells off), so what it keeps must survive that as written.
@@ -146,8 +154,7 @@ def centre(keep: Keep, xs: list[np.ndarray], ys: list[np.ndarray]
             q = np.stack([nx[v], ny[v]], 1)
             b = np.stack([nx[v + 1], ny[v + 1]], 1)
             floor = np.full(v.size, keep.floor + MARGIN)
-            ok = _valid(keep.cmap.obstacles, keep, a, q, floor) & \
-                _valid(keep.cmap.obstacles, keep, q, b, floor)
+            ok = _both_valid(keep.cmap.obstacles, keep, a, q, b, floor, floor)
             if ok.all():
                 break
             nx[v[~ok]], ny[v[~ok]] = x[v[~ok]], y[v[~ok]]
@@ -193,27 +200,27 @@ def _remove(obstacles, keep, cat, pid, need):
 
 
 #: Relaxation: passes over the vertices, and bisections of each vertex's move.
-_RELAX_PASSES = 40
-_RELAX_BISECTIONS = 8
+_RELAX_PASSES = 20
+_RELAX_BISECTIONS = 6
 
 
 def _relax(obstacles, keep, cat, pid, need):
     """Move each interior vertex toward the chord of its neighbours, as far as both of its
     segments stay valid (the largest fraction found by bisection), alternate vertices at a
-    time, until nothing of its path moves (each path on its own: a batch gives what one by
-    one gives)."""
+    time, until nothing moves.  A vertex is tried again only while it or a neighbour moved
+    in the pass before (its own path alone decides: a batch gives what one by one gives)."""
     cat = cat.copy()
     first, last, local = _ends(pid)
     inner = ~first & ~last
-    active = np.ones(int(pid.max(initial=-1)) + 1, dtype=bool)
+    live = inner.copy()
     for _ in range(_RELAX_PASSES):
-        moved = np.zeros(active.size)
+        moved = np.zeros(cat.shape[0])
         for parity in (0, 1):
-            v = np.flatnonzero(inner & ((local % 2) == parity) & active[pid])
+            v = np.flatnonzero(live & ((local % 2) == parity))
             if v.size == 0:
                 continue
             if keep is not None:
-                np.maximum.at(moved, pid[v], _snap(obstacles, keep, cat, v, need))
+                moved[v] = _snap(obstacles, keep, cat, v, need)
             a, p, b = cat[v - 1], cat[v], cat[v + 1]
             ab = b - a
             ll = (ab * ab).sum(axis=1)
@@ -223,17 +230,17 @@ def _relax(obstacles, keep, cat, pid, need):
             hi = np.ones(v.size)                  # the fraction to try
             for _k in range(_RELAX_BISECTIONS):
                 q = p + hi[:, None] * (target - p)
-                ok = (_valid(obstacles, keep, a, q, need[v - 1])
-                      & _valid(obstacles, keep, q, b, need[v]))
+                ok = _both_valid(obstacles, keep, a, q, b, need[v - 1], need[v])
                 lo = np.where(ok, hi, lo)
                 if ok.all():
                     break
                 hi = np.where(ok, hi, 0.5 * (lo + hi))
             move = lo[:, None] * (target - p)
             cat[v] = p + move
-            np.maximum.at(moved, pid[v], np.abs(move).max(axis=1))
-        active &= moved >= 1e-4
-        if not active.any():
+            moved[v] = np.maximum(moved[v], np.abs(move).max(axis=1))
+        went = moved >= 1e-3
+        live = inner & (went | np.r_[False, went[:-1]] | np.r_[went[1:], False])
+        if not live.any():
             break
     return cat
 
@@ -266,8 +273,8 @@ def _snap(obstacles, keep, cat, v, need) -> np.ndarray:
             try_ = np.flatnonzero(np.isfinite(length) & (length < best - 1e-9))
             if try_.size == 0:
                 continue
-            ok = (_valid(obstacles, keep, a[try_], q[try_], need[v[try_] - 1])
-                  & _valid(obstacles, keep, q[try_], b[try_], need[v[try_]]))
+            ok = _both_valid(obstacles, keep, a[try_], q[try_], b[try_], need[v[try_] - 1],
+                             need[v[try_]])
             won = try_[ok]
             best[won] = length[won]
             pick[won] = q[won]

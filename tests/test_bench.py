@@ -144,6 +144,9 @@ def test_missing_peers_are_reported_as_skipped(cli, no_peers):
     ("quality", "--scen", "missing.map.scen"),
     ("quality", "--methods", "teleport"),
     ("reuse", "--starts", "0"),
+    ("robots", "--families", "nope"),
+    ("robots", "--maps", "no-such-map"),
+    ("robots", "--movingai", "no-such-map"),
 ])
 def test_bad_options_exit_2(cli, args):
     res = cli("bench", *args, "-q")
@@ -152,7 +155,7 @@ def test_bad_options_exit_2(cli, args):
 
 
 def test_every_bench_command_has_an_example(cli):
-    for sub in ("table1", "scale", "quality", "reuse", "all"):
+    for sub in ("table1", "scale", "quality", "reuse", "robots", "all"):
         res = cli("bench", sub, "--help")
         assert res.code == 0 and "Example" in res.out and "fluidplan bench" in res.out
 
@@ -232,3 +235,92 @@ def test_bundled_data_is_complete_and_attributed():
     readme = (BUNDLED / "README.md").read_text()
     assert "Sturtevant" in readme
     assert (BUNDLED.parent / "README.md").is_file()
+
+
+# -- bench robots (issue 12) -------------------------------------------------------------------
+
+FIXTURE_ROS = Path(__file__).resolve().parent / "fixtures" / "rosmaps"
+
+
+def test_robots_quick_has_every_table_and_target(cli):
+    from fluidplan.bench import robots
+
+    doc = _json(cli("bench", "robots", "--quick", "--json", "-q"))
+    tables = {r["table"] for r in doc["rows"]}
+    assert {"maps", "success", "shaped", "fleet", "peer", "length"} <= tables
+    maps = [r for r in doc["rows"] if r["table"] == "maps"]
+    assert {r["kind"] for r in maps} == {"ros", "movingai", "generated"}
+    assert all(r["free_mismatch"] == 0 for r in maps)      # our reading = fluidplan's
+    success = [r for r in doc["rows"] if r["table"] == "success"]
+    assert {r["robot"] for r in success} <= {"AMR", "L-cart", "TB3"}
+    assert any(r["robot"] == "TB3" for r in success)
+    for r in success:
+        yes, no, unknown = (int(v) for v in r["cert"].split("/"))
+        assert yes + no + unknown == r["n"] and r["yes"] == yes
+        checked = int(r["verified_text"].split("/")[1])
+        assert 0 <= r["violations"] <= checked <= r["n"]
+    shaped = [r for r in doc["rows"] if r["table"] == "shaped"]
+    fleet = [r for r in doc["rows"] if r["table"] == "fleet"]
+    assert len(shaped) == len(fleet) == 1
+    assert shaped[0]["robots"] == "AMR, L-cart" and fleet[0]["n"] == robots.QUICK_FLEET
+    peer = [r for r in doc["rows"] if r["table"] == "peer"]
+    assert sum(1 for r in peer if r.get("peer")) == 1
+    assert sum(1 for r in peer if r.get("default")) == 1
+    assert {r.get("setting") for r in peer if not r.get("peer")} >= set(robots.QUICK_CLEARANCES)
+    length = [r for r in doc["rows"] if r["table"] == "length"]
+    assert {r["group"] for r in length} == {"ROS", "MovingAI", "generated"}
+    for r in length:
+        if "error" in r:
+            continue
+        assert r["compared"] + r["excluded"] + r["not_reached"] == r["problems"]
+        if r["compared"]:
+            assert r["median"] > 0 and r["p95"] >= r["median"] * (1 - 1e-12)
+    names = [t["name"] for t in doc["targets"]]
+    assert len(names) >= 8 and all(n.startswith("robots:") for n in names)
+    assert all(t["met"] is None for t in doc["targets"])  # quick: nothing is judged
+    assert doc["robots"]["L-cart"]["type"] == "polygon"
+
+
+def test_robots_disc_certificate_on_a_door():
+    from fluidplan.bench.robots import disc_connects
+
+    # two rooms joined by a door 3 cells wide in a wall 1 cell thick (column 20)
+    free = np.ones((31, 41), bool)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+    free[:, 20] = False
+    free[14:17, 20] = True
+    s, g = (8.0, 15.0), (32.0, 15.0)
+    # the door's widest point keeps 1.5 cells from its jambs
+    assert disc_connects(free, 1.0, s, g) == "yes"
+    assert disc_connects(free, 1.5, s, g) == "yes"
+    assert disc_connects(free, 1.6, s, g) == "unknown"     # within the Lipschitz slack
+    assert disc_connects(free, 2.0, s, g) == "no"
+    assert disc_connects(free, 2.0, (1.0, 1.0), (8.0, 8.0)) == "no"   # no room at the start
+
+
+def test_robots_reads_ros_maps_as_map_server_does():
+    from fluidplan.bench.robots import read_ros_map
+
+    # free pixel counts stated in the maps' READMEs (trinary, unknown is not free)
+    for name, n_free in (("depot", 179_481), ("tb3_sandbox", 7_903),
+                         ("willow-2010-02-18-0.10", 109_207)):
+        m = read_ros_map(FIXTURE_ROS / name / f"{name}.yaml")
+        assert int(m.free.sum()) == n_free, name
+    m = read_ros_map(FIXTURE_ROS / "tb3_sandbox" / "tb3_sandbox.yaml")
+    h = m.free.shape[0]
+    # the lower-left corner of the lower-left pixel is the origin
+    x, y = m.to_frame(-0.5, h - 0.5)
+    assert math.isclose(x, -10.0) and math.isclose(y, -10.0)
+    c, r = m.to_grid(*m.to_frame(12.0, 34.0))
+    assert math.isclose(c, 12.0) and math.isclose(r, 34.0)
+
+
+def test_robots_without_the_ros_maps_says_so(monkeypatch, tmp_path):
+    from fluidplan.bench import robots
+
+    monkeypatch.setattr(robots, "ROS_DIR", tmp_path / "not-here")
+    sec = robots.run(movingai=(), families=("rooms",), size=32, quick=True)
+    assert any("checkout" in n and "--maps" in n for n in sec.intro)
+    assert not [r for r in sec.rows if r["table"] in ("success", "shaped", "fleet", "peer")]
+    assert [r for r in sec.rows if r["table"] == "length"]
+    assert all(t.met is None for t in sec.targets)

@@ -1,4 +1,4 @@
-"""``fluidplan bench table1|scale|quality|reuse|all``: benchmarks against the peers.
+"""``fluidplan bench table1|scale|quality|reuse|robots|all``: benchmarks against the peers.
 
 Each subcommand measures fluidplan and its peers in the same run and prints
 the tables (or ``--json``); ``--markdown FILE`` also writes them as Markdown
@@ -157,7 +157,8 @@ def command():
     scale    solve time, iterations, residual, memory from 256² to 4096²
     quality  MovingAI paths: success, length/optimum, clearance, turning
     reuse    one solve + K traces vs K A* queries vs one Dijkstra
-    all      all four (what `make bench` runs)
+    robots   shaped robots and discs on ROS maps: success, cost, clearance, length
+    all      all five (what `make bench` runs)
 
     Progress goes to stderr; tables (or --json) to stdout.
     """
@@ -327,16 +328,64 @@ def reuse_cmd(family, size, ks, pks, astar_budget, as_json, markdown, quick, qui
                    command=_command_line(), t0=t0, machine=machine)
 
 
+ROBOTS_EPILOG = """\b
+Examples:
+  fluidplan bench robots                                  # 4 ROS maps + grid maps, ~12 min
+  fluidplan bench robots --maps depot,tb3_sandbox --movingai den520d --families rooms
+  fluidplan bench robots --maps /path/to/map.yaml --families '' --movingai '' --json
+"""
+
+
+def _list(text, option, allowed=None):
+    """A comma-separated list; '' means none; None the bench's default."""
+    if text is None:
+        return None
+    if not text.strip():
+        return ()
+    return _names(text, option, allowed) if allowed else tuple(
+        v.strip() for v in text.split(",") if v.strip())
+
+
+@command.command("robots", epilog=ROBOTS_EPILOG)
+@click.option("--maps", default=None, metavar="NAME|PATH,...",
+              help="ROS maps: names in benchmarks/rosmaps/ or paths to map YAMLs "
+                   "[warehouse,depot,willow-2010-02-18-0.10,tb3_sandbox]; '' for none.")
+@click.option("--movingai", default=None, metavar="NAME|PATH,...",
+              help="MovingAI maps for the length table: names in benchmarks/movingai/ or "
+                   ".map paths [den520d,Berlin_0_256]; '' for none.")
+@click.option("--families", default=None, metavar="NAME,...",
+              help="Generated map families for the length table [all of "
+                   "fluidplan.gallery.FAMILIES]; '' for none.")
+@click.option("--size", type=click.IntRange(16), default=None,
+              help="Side of the generated maps [256].")
+@output_options
+def robots_cmd(maps, movingai, families, size, as_json, markdown, quick, quiet):
+    """Shaped robots and TurtleBot3 discs on ROS maps (issue 12): success checked by a
+    footprint oracle, shaped and fleet cost, clearance beside a Nav2-style peer, and
+    length against the exact optimum at a clearance."""
+    from ..bench import robots
+    from ..gallery import FAMILIES
+
+    machine, t0, Log = _start(markdown)
+    sec = robots.run(maps=_list(maps, "--maps"), movingai=_list(movingai, "--movingai"),
+                     families=_list(families, "--families", tuple(FAMILIES)),
+                     size=size, quick=quick,
+                     log=Log(quiet))
+    return _output([sec], as_json=as_json, markdown=markdown, quick=quick,
+                   command=_command_line(), t0=t0, machine=machine)
+
+
 @command.command("all", epilog=ALL_EPILOG)
 @output_options
 def all_cmd(as_json, markdown, quick, quiet):
-    """table1, scale, quality and reuse with their defaults, one after the other."""
-    from ..bench import quality, reuse, scale, table1
+    """table1, scale, quality, reuse and robots with their defaults, one after the other."""
+    from ..bench import quality, reuse, robots, scale, table1
 
     machine, t0, Log = _start(markdown)
     log = Log(quiet)
     sections = [table1.run(quick=quick, log=log), scale.run(quick=quick, log=log),
-                quality.run(quick=quick, log=log), reuse.run(quick=quick, log=log)]
+                quality.run(quick=quick, log=log), reuse.run(quick=quick, log=log),
+                robots.run(quick=quick, log=log)]
     log(f"all: {time.perf_counter() - t0:.0f} s")
     return _output(sections, as_json=as_json, markdown=markdown, quick=quick,
                    command=_command_line(), t0=t0, machine=machine)

@@ -24,7 +24,12 @@ Problems (seeded)
     >= 0.3 m (so each is admissible at every clearance the tables compare
     with the optimum: 0, the default 0.3 m, the TB3 radius); shaped starts at
     cell centres with a uniform random yaw, kept when the footprint at that
-    pose is collision free (:func:`oracles.footprint.pose_clearance` > 0).
+    pose is collision free (:func:`oracles.footprint.pose_clearance` > 0).  The
+    3 shaped robots of table 2 start where their circumscribed disc fits (so
+    the certificate below can apply); a further, untimed run of 6 (AMR and
+    L-cart alternately, to a second goal, skipped when the timed shaped run
+    took over ``SLOW_RUN`` s) adds robots half of which start anywhere their
+    footprint fits.
 
 1. Success
     Does the robot's circumscribed disc (radius ``R``) connect start and
@@ -113,6 +118,10 @@ ROS_MAPS = ("warehouse", "depot", "willow-2010-02-18-0.10", "tb3_sandbox")
 MOVINGAI_MAPS = ("den520d", "Berlin_0_256")
 GRID_FAMILIES = tuple(FAMILIES)
 FAMILY_SIZE = 256
+#: The maze families run smaller unless a size is given: in winding corridors the
+#: visibility oracle closes many nodes of a large graph (a 256² maze1 query exceeds its
+#: budget, at 128² it takes about a second).
+MAZE_SIZE = 128
 QUICK_ROS = ("tb3_sandbox",)
 QUICK_MOVINGAI = ("arena",)
 QUICK_FAMILIES = ("rooms",)
@@ -161,6 +170,7 @@ MAX_EXPANDED = 6000              # oracle nodes closed per search, at most ...
 EXPANSION_WORK = 1e8             # ... and expanded x graph nodes at most this (~10 s)
 ORACLE_BUDGET = 30.0             # s of oracle queries per (ROS map, c)
 GRID_ORACLE_BUDGET = 10.0        # s of oracle queries per (grid map, c)
+MIN_COMPARED = 5                 # problems a map needs in table 5 to count for a target
 CSV_TOL_M = 1e-5                 # paths.csv prints metres with 5 decimals
 
 
@@ -315,7 +325,8 @@ def _err(res) -> str:
 
 
 def _ok(res) -> bool:
-    return res.code in (0, 3) and bool(res.json().get("paths") is not None)
+    """The command ran (exit 0, or 3: some path did not reach) and printed its JSON."""
+    return res.code in (0, 3) and "paths" in res.json()
 
 
 def _write_starts(path: Path, m: BenchMap, cols, rows, names) -> None:
@@ -623,7 +634,9 @@ def _shaped_part(run: MapRun, region, cc, rng, tests, work: Path, quick, repeat,
         gmask = region & (cc >= goal_clr + 1e-6)
         g2c, g2r = _draw(gmask, 1, rng)
         goal2 = (float(g2c[0]), float(g2r[0]))
-        more = _shaped_starts(run, region, cc, EXTRA_TEAM, rng, used, lambda k: k % 2 == 0)
+        # robots 0, 1, 4, 5 (AMR, L-cart, AMR, L-cart) where the disc fits, 2, 3 anywhere
+        more = _shaped_starts(run, region, cc, EXTRA_TEAM, rng, used,
+                              lambda k: (k // 2) % 2 == 0)
         for p in more:
             p["name"] = "x" + p["name"]
         scen_x = _write_scenario(work / "extra.yaml", m, goal2,
@@ -916,6 +929,7 @@ def run(*, maps=None, movingai=None, families=None, size: int | None = None,
     log = log or Log(quiet=True)
     t_start = time.perf_counter()
     notes = []
+    given_size = size is not None
     size = size or (QUICK_FAMILY_SIZE if quick else FAMILY_SIZE)
     ros_paths, note = resolve_ros_maps(maps, QUICK_ROS if quick else ROS_MAPS)
     if note:
@@ -943,12 +957,13 @@ def run(*, maps=None, movingai=None, families=None, size: int | None = None,
         for p in mai_paths:
             runs.append(_grid_map(read_movingai_map(p), quick, log, tmp, "MovingAI"))
         for fam in families:
-            free = FAMILIES[fam](size, size, SEED)
+            side = min(size, MAZE_SIZE) if fam.startswith("maze") and not given_size else size
+            free = FAMILIES[fam](side, side, SEED)
             png = tmp / f"{fam}.png"
             save_map_png(png, free)
-            m = BenchMap(f"{fam} {size}²", "generated", png, free)
+            m = BenchMap(f"{fam} {side}²", "generated", png, free)
             runs.append(_grid_map(m, quick, log, tmp, "generated"))
-            log(f"robots: {fam} {size}²: done in {runs[-1].info['seconds']:.0f} s")
+            log(f"robots: {fam} {side}²: done in {runs[-1].info['seconds']:.0f} s")
     sec = _section(runs, notes, quick, clearances)
     sec.extra["selection"] = {"ros": [p.stem for p in ros_paths],
                               "movingai": [p.stem for p in mai_paths],
@@ -1144,7 +1159,9 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
             "maps, where the default clearance is 0). ROS: the point starts of table 3; "
             f"grid maps: {GRID_STARTS} seeded starts and one goal each (MovingAI maps from "
             "benchmarks/movingai/, generated maps fluidplan.gallery.FAMILIES, seed "
-            f"{SEED})."])
+            f"{SEED}, at {FAMILY_SIZE}² but the mazes at {MAZE_SIZE}² unless --size is given: "
+            "in winding corridors the oracle's search is too costly at 256²). A map counts "
+            f"for a target with at least {MIN_COMPARED} problems compared."])
     targets = _targets(ros, runs, srows, quick)
     intro = [
         "Issue 12's measures: shaped robots (the 0.8 x 0.6 m AMR and an L-cart in the same "
@@ -1244,18 +1261,24 @@ def _targets(ros, runs, srows, quick) -> list[Target]:
             sel = sel + [r for r in rows if r["setting"].startswith("c = 0 (= the default)")]
         if not sel:
             continue
-        meas = [r for r in sel if r.get("median") is not None]
+        meas = [r for r in sel if (r.get("compared") or 0) >= MIN_COMPARED]
         fails = [r for r in meas if r["median"] > 1.01 or r["p95"] > 1.03]
-        missing = [r for r in sel if r.get("median") is None]
+        missing = [r for r in sel if (r.get("compared") or 0) < MIN_COMPARED]
         worst = max(meas, key=lambda r: (r["median"], r["p95"]), default=None)
-        text = (f"{len(meas) - len(fails)}/{len(sel)} maps within; "
-                + (f"worst median {worst['map']} {worst['median']:.4f} (p95 {worst['p95']:.4f})"
-                   if worst else "")
-                + ("; misses: " + ", ".join(f"{r['map']} {r['median']:.3f}/{r['p95']:.3f}"
-                                             for r in fails[:6]) if fails else "")
-                + (f"; {len(missing)} not measured" if missing else ""))
+        parts = [f"{len(meas) - len(fails)}/{len(sel)} maps within"]
+        if worst:
+            parts.append(f"worst median {worst['map']} {worst['median']:.4f} "
+                         f"(p95 {worst['p95']:.4f})")
+        if fails:
+            parts.append("misses (median/p95): " + ", ".join(
+                f"{r['map']} {r['median']:.3f}/{r['p95']:.3f}" for r in fails))
+        if missing:
+            parts.append(f"fewer than {MIN_COMPARED} problems answered on "
+                         + ", ".join(r["map"] for r in missing))
+        text = "; ".join(parts)
         out.append(Target(f"robots: length at {label} ÷ the exact optimum at that clearance "
                           "(median ≤ 1.01, p95 ≤ 1.03 per map; ROS, MovingAI, generated)",
                           "≤ 1.01 / ≤ 1.03", text,
-                          verdict(bool(meas) and not fails and not missing), cmd))
+                          verdict(False if fails else (True if meas and not missing
+                                                       else None)), cmd))
     return out

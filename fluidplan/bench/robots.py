@@ -1275,6 +1275,10 @@ def _targets(ros, runs, srows, quick) -> list[Target]:
         if missing:
             parts.append(f"fewer than {MIN_COMPARED} problems answered on "
                          + ", ".join(r["map"] for r in missing))
+        below = sum(r.get("below", 0) for r in sel)
+        if below and kind != "default":       # the default yields by design; c = 0, r do not
+            parts.append(f"{below} of {sum(r.get('compared', 0) for r in sel)} paths are "
+                         "shorter than the bound, i.e. do not keep the clearance")
         text = "; ".join(parts)
         out.append(Target(f"robots: length at {label} ÷ the exact optimum at that clearance "
                           "(median ≤ 1.01, p95 ≤ 1.03 per map; ROS, MovingAI, generated)",

@@ -17,10 +17,14 @@ import numpy as np
 from .grid import wrap_degrees
 from .problem import Robot
 
-__all__ = ["Status", "PlannedPath", "failed_path", "turning_degrees", "MOTIONS"]
+__all__ = ["Status", "PlannedPath", "failed_path", "turning_degrees", "MOTIONS",
+           "POSE_DECIMALS"]
 
 #: The names of :meth:`PlannedPath.motions`, as ``paths.csv`` writes them.
 MOTIONS = ("start", "move", "turn")
+#: The decimals of a pose's ``col, row`` in ``paths.csv``: point paths are valid as rounded
+#: to them (:mod:`fluidplan.core.tracing.quantise`).
+POSE_DECIMALS = 3
 
 
 class Status(str, Enum):

@@ -18,7 +18,7 @@ from scipy import ndimage
 from ..errors import InputError
 from .collision import min_clearances
 from .grid import cells_of, wrap_degrees
-from .path import PlannedPath, Status, failed_path
+from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.cspace import ConfigurationSpace, centre_distance
@@ -29,6 +29,7 @@ from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
+    quantise_paths,
     resample,
     route_costs,
     route_successor,
@@ -177,11 +178,28 @@ class Planner:
             if opts.tighten and opts.spacing:
                 xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
             done.append(j)
+        done = self._as_written(field, robots, xs, ys, done, out)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
                                        [ys[j] for j in done], [fb[j] for j in done], per_start)
         for j, p in zip(done, finished, strict=True):
             out[j] = p
         return out  # type: ignore[return-value]
+
+    def _as_written(self, field: DescentField, robots, xs, ys, done, out) -> list[int]:
+        """Round the reached paths ``done`` to paths.csv's precision, valid as rounded
+        (:func:`quantise_paths`); one no repair saves is ``stuck`` in ``out``, not written."""
+        qx, qy, good = quantise_paths(field.obstacles, [xs[j] for j in done],
+                                      [ys[j] for j in done])
+        kept = []
+        for j, a, b, ok in zip(done, qx, qy, good, strict=True):
+            xs[j], ys[j] = a, b
+            if ok:
+                kept.append(j)
+            else:
+                out[j] = failed_path(robots[j], Status.STUCK, self.options.method,
+                                     f"the path touches a wall once rounded to the "
+                                     f"{POSE_DECIMALS} decimals paths.csv writes", a, b)
+        return kept
 
     def _profile_paths(self, field: DescentField, rbs: list[Robot], xs, ys, fallbacks,
                        seconds: float) -> list[PlannedPath]:

@@ -18,7 +18,7 @@ from .shapes.shape import Shape
 __all__ = [
     "Endpoint", "Robot", "SolverOptions", "PlannerOptions", "SpeedOptions",
     "Problem", "SOURCE_MODELS", "SOLVERS", "PLANNERS", "check_balance", "default_clearance",
-    "DEFAULT_WORLD_CLEARANCE",
+    "DEFAULT_WORLD_CLEARANCE", "SPEED_RANGE",
 ]
 
 SOURCE_MODELS = ("point", "distributed")
@@ -30,6 +30,10 @@ SOURCE_MODELS = ("point", "distributed")
 DEFAULT_WORLD_CLEARANCE = 0.3
 SOLVERS = ("auto", "multigrid", "mam", "sor", "direct")
 PLANNERS = ("shortest", "descent", "sfm", "fdc", "streamline")
+#: Speeds (and the acceleration limit) a robot may be given, in frame units per time unit:
+#: paths.csv writes speed with 6 decimals and time with 4, so a slower speed would write
+#: 0.000000 and times of hundreds of digits, a faster one nothing but zeros.
+SPEED_RANGE = (1e-6, 1e6)
 
 
 @dataclass(frozen=True)
@@ -165,14 +169,17 @@ class SpeedOptions:
     def __post_init__(self) -> None:
         for key in ("alpha", "min", "max"):
             v = getattr(self, key)
-            if not (math.isfinite(v) and 0 < v <= 1e15):
-                raise InputError("must be a positive number up to 1e15", key=f"speed.{key}",
-                                 value=v)
+            if not (math.isfinite(v) and SPEED_RANGE[0] <= v <= SPEED_RANGE[1]):
+                raise InputError(f"must be a number between {SPEED_RANGE[0]:g} and "
+                                 f"{SPEED_RANGE[1]:g} (what paths.csv's speed and time "
+                                 "columns can write)", key=f"speed.{key}", value=v)
         if self.min > self.max:
             raise InputError("speed.min must not exceed speed.max", key="speed.min",
                              value=self.min)
-        if self.accel is not None and not (math.isfinite(self.accel) and 0 < self.accel <= 1e15):
-            raise InputError("must be a positive number", key="speed.accel", value=self.accel)
+        if self.accel is not None and not (math.isfinite(self.accel)
+                                           and SPEED_RANGE[0] <= self.accel <= SPEED_RANGE[1]):
+            raise InputError(f"must be a number between {SPEED_RANGE[0]:g} and "
+                             f"{SPEED_RANGE[1]:g}", key="speed.accel", value=self.accel)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ...errors import InputError
 
-__all__ = ["Shape", "is_simple_polygon"]
+__all__ = ["Shape", "is_simple_polygon", "MAX_POLYGON_VERTICES"]
 
 
 def _polygon_area(points: np.ndarray) -> float:
@@ -22,38 +22,62 @@ def _polygon_area(points: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-def _segments_cross(p1, p2, q1, q2) -> bool:
-    """True if closed segments p1p2 and q1q2 intersect (touching included)."""
-    def orient(a, b, c):
-        v = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-        return 0 if abs(v) < 1e-12 else (1 if v > 0 else -1)
+#: The most vertices a polygon footprint may have.  A robot's outline needs tens; the
+#: configuration space costs about 30 ms a vertex to build (256: ~10 s on a small map),
+#: so a traced outline of thousands would take many minutes.  Validation itself is
+#: vectorised (256 vertices: a few milliseconds).
+MAX_POLYGON_VERTICES = 256
+#: Rows of the pair tables compared at once (bounds their memory).
+_ROWS = 256
 
-    def on_seg(a, b, c):
-        return (min(a[0], b[0]) - 1e-12 <= c[0] <= max(a[0], b[0]) + 1e-12
-                and min(a[1], b[1]) - 1e-12 <= c[1] <= max(a[1], b[1]) + 1e-12)
 
-    o1, o2 = orient(p1, p2, q1), orient(p1, p2, q2)
-    o3, o4 = orient(q1, q2, p1), orient(q1, q2, p2)
-    if o1 != o2 and o3 != o4:
-        return True
-    return ((o1 == 0 and on_seg(p1, p2, q1)) or (o2 == 0 and on_seg(p1, p2, q2))
-            or (o3 == 0 and on_seg(q1, q2, p1)) or (o4 == 0 and on_seg(q1, q2, p2)))
+def _orient(ax, ay, bx, by, cx, cy):
+    """Sign of the turn a -> b -> c: 1 left, -1 right, 0 collinear (within 1e-12)."""
+    v = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return np.where(np.abs(v) < 1e-12, 0, np.sign(v))
+
+
+def _on_segment(ax, ay, bx, by, cx, cy):
+    """c lies in the bounding box of segment a-b (for a collinear c: on the segment)."""
+    return ((np.minimum(ax, bx) - 1e-12 <= cx) & (cx <= np.maximum(ax, bx) + 1e-12)
+            & (np.minimum(ay, by) - 1e-12 <= cy) & (cy <= np.maximum(ay, by) + 1e-12))
 
 
 def is_simple_polygon(points: np.ndarray) -> bool:
-    """No two non-adjacent edges touch, and no repeated vertex."""
-    n = len(points)
-    for i in range(n):
-        for j in range(i + 1, n):
-            if np.allclose(points[i], points[j]):
-                return False
-    for i in range(n):
-        a1, a2 = points[i], points[(i + 1) % n]
-        for j in range(i + 1, n):
-            if j == i or (j + 1) % n == i or (i + 1) % n == j:
-                continue
-            if _segments_cross(a1, a2, points[j], points[(j + 1) % n]):
-                return False
+    """No two non-adjacent edges touch (closed segments), and no repeated vertex.
+
+    Every pair of vertices and of edges is tested, vectorised over blocks of
+    :data:`_ROWS` rows: quadratic work, but in numpy, so the
+    :data:`MAX_POLYGON_VERTICES` a footprint may have take milliseconds.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    x, y = p[:, 0], p[:, 1]
+    bx, by = np.roll(x, -1), np.roll(y, -1)          # edge i runs from p[i] to p[i + 1]
+    j = np.arange(n)
+    for lo in range(0, n, _ROWS):
+        i = np.arange(lo, min(lo + _ROWS, n))[:, None]
+        # a repeated vertex, judged as np.allclose(p[i], p[j]) is
+        same = np.all(np.abs(p[i] - p[None, :, :]) <= 1e-8 + 1e-5 * np.abs(p[None, :, :]),
+                      axis=-1)
+        if np.any(same & (j[None, :] > i)):
+            return False
+        xi, yi, ui, vi = x[i], y[i], bx[i], by[i]
+        xj, yj, uj, vj = x[None, :], y[None, :], bx[None, :], by[None, :]
+        o1 = _orient(xi, yi, ui, vi, xj, yj)
+        o2 = _orient(xi, yi, ui, vi, uj, vj)
+        o3 = _orient(xj, yj, uj, vj, xi, yi)
+        o4 = _orient(xj, yj, uj, vj, ui, vi)
+        touch = (o1 != o2) & (o3 != o4)
+        touch |= (o1 == 0) & _on_segment(xi, yi, ui, vi, xj, yj)
+        touch |= (o2 == 0) & _on_segment(xi, yi, ui, vi, uj, vj)
+        touch |= (o3 == 0) & _on_segment(xj, yj, uj, vj, xi, yi)
+        touch |= (o4 == 0) & _on_segment(xj, yj, uj, vj, ui, vi)
+        # each pair once, adjacent edges (sharing a vertex) excluded
+        later = j[None, :] > i
+        adjacent = (j[None, :] == i + 1) | ((i == 0) & (j[None, :] == n - 1))
+        if np.any(touch & later & ~adjacent):
+            return False
     return True
 
 
@@ -91,6 +115,9 @@ class Shape:
                 bad("must be a list of [x, y] points", "points", self.points)
             if len(pts) < 3:
                 bad("a polygon needs at least 3 points", "points", len(pts))
+            if len(pts) > MAX_POLYGON_VERTICES:
+                bad(f"a polygon may have at most {MAX_POLYGON_VERTICES} vertices; simplify "
+                    "the outline", "points", len(pts))
             if not np.all(np.isfinite(pts)):
                 bad("points must be finite numbers", "points", pts.tolist())
             if np.linalg.matrix_rank(pts - pts.mean(axis=0), tol=1e-9) < 2:

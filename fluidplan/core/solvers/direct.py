@@ -25,5 +25,10 @@ def solve(graph: RegionGraph, f: np.ndarray, options: SolverOptions, *,
     edges = graph.edges
     L = edge_laplacian(n, edges[:, 0], edges[:, 1]).tocsc()
     x = np.zeros(n)
-    x[1:] = spsolve(L[1:, 1:], f[1:])
+    try:
+        x[1:] = spsolve(L[1:, 1:], f[1:])
+    except RuntimeError as exc:     # SuperLU's own allocator failing: out of memory, not a bug
+        if "MALLOC" not in str(exc).upper():
+            raise
+        raise MemoryError(f"the sparse LU factorisation ran out of memory ({exc})") from None
     return SolveResult(x=x, iterations=1)

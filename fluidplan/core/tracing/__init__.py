@@ -7,13 +7,15 @@
 ``walk``        cell-to-cell walks of many starts at once
 ``streamline``  the continuous flow ``-∇φ``, with SFM fallback
 ``tighten``     pulling paths taut inside their corridor, pose spacing
+``quantise``    point paths rounded to paths.csv's precision, and valid as rounded
 """
 
 from .field import DescentField
+from .quantise import quantise_paths
 from .route import route_costs, route_successor
 from .streamline import walk_streamlines
 from .tighten import resample, tighten
 from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
-           "tighten", "resample", "route_costs", "route_successor"]
+           "tighten", "resample", "route_costs", "route_successor", "quantise_paths"]

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..collision import segments_valid
 from ..grid import cells_of
+from ..path import POSE_DECIMALS
 from .field import DescentField
 from .walk import splice
 
@@ -55,8 +56,9 @@ def walk_streamlines(field: DescentField, starts_xy: np.ndarray, max_steps: int,
         ux2, vy2 = field.interpolate(u, mx, my), field.interpolate(v, mx, my)
         n2 = np.hypot(ux2, vy2)
         with np.errstate(invalid="ignore", divide="ignore"):
-            nx = px + h_step * ux2 / n2
-            ny = py + h_step * vy2 / n2
+            # on the lattice paths.csv writes: the step is checked as it will be written
+            nx = np.round(px + h_step * ux2 / n2, POSE_DECIMALS)
+            ny = np.round(py + h_step * vy2 / n2, POSE_DECIMALS)
         good = np.isfinite(nx) & np.isfinite(ny) & (nrm > 0) & (n2 > 0)
         nr, nc = cells_of(np.where(good, nx, px), np.where(good, ny, py))
         inb = (nr >= 0) & (nr < hgt) & (nc >= 0) & (nc < wid)

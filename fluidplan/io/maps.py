@@ -76,6 +76,8 @@ import numpy as np
 from ..core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
 from ..errors import MapError
 from ..system import available_memory
+from .files import GiB, MiB, open_input
+from .numbers import parse_number
 from .yaml_lines import load_yaml
 
 __all__ = ["OccupancyOptions", "LoadedMap", "load_map", "classify_shade", "MAX_CELLS",
@@ -91,6 +93,11 @@ PASSABLE = b".GS"
 #: The bytes a MovingAI map row may hold: printable ASCII and tab (no binary data).
 _TEXT_BYTES = frozenset(range(0x20, 0x7F)) | {0x09}
 _PIL_LOCK = threading.Lock()
+#: The largest map image file read (a compressed 2^30-pixel map is far smaller).
+MAX_IMAGE_BYTES = 4 * GiB
+#: The largest ROS map YAML read (it has seven keys).
+MAX_ROS_YAML_BYTES = MiB
+_EXIF_ORIENTATION = 0x0112
 _EOL = re.compile(rb"\r\n|\r|\n")
 
 
@@ -200,17 +207,23 @@ def _classify_levels(sums: np.ndarray, n: int, top: int, opaque: np.ndarray | No
 # -- images ---------------------------------------------------------------------------
 
 def _open_image(path: Path):
+    """``(image, file)``: the image's header read and checked, its pixels not decoded yet.
+
+    The caller closes both.  Only a regular file of at most :data:`MAX_IMAGE_BYTES`
+    is opened (:mod:`fluidplan.io.files`).
+    """
     from PIL import Image, UnidentifiedImageError
 
+    fh = open_input(path, MapError, "map image", limit=MAX_IMAGE_BYTES)
     try:
-        size = path.stat().st_size
-    except FileNotFoundError:
-        raise MapError("map image not found", path=path) from None
-    except OSError as exc:
-        raise MapError(f"cannot read map image: {exc.strerror or exc}", path=path) from None
-    if path.is_dir():
-        raise MapError("map image is a directory, not a file", path=path)
-    if size == 0:
+        return _image_header(path, fh, Image, UnidentifiedImageError), fh
+    except BaseException:
+        fh.close()
+        raise
+
+
+def _image_header(path: Path, fh, Image, UnidentifiedImageError):
+    if os.fstat(fh.fileno()).st_size == 0:
         raise MapError("map image is empty (0 bytes)", path=path)
     try:
         # MAX_CELLS is the size limit, not Pillow's 89 Mpx bomb guard (which raises
@@ -221,7 +234,7 @@ def _open_image(path: Path):
             saved = Image.MAX_IMAGE_PIXELS
             Image.MAX_IMAGE_PIXELS = MAX_CELLS
             try:
-                img = Image.open(path)
+                img = Image.open(fh)
             finally:
                 Image.MAX_IMAGE_PIXELS = saved
         w, h = img.size
@@ -235,6 +248,7 @@ def _open_image(path: Path):
         raise MapError(f"cannot read map image: {exc.strerror or exc}", path=path) from None
     except Exception as exc:  # a decoder's own exception on a corrupt header
         raise MapError(f"corrupt image header: {exc}", path=path) from None
+    _one_upright_frame(img, path)
     if w < 1 or h < 1:
         img.close()
         raise MapError(f"image has no pixels ({w} x {h})", path=path)
@@ -341,11 +355,31 @@ def _image_levels(img, path: Path, maxval: int | None = None):
     return sums, 3, top, opaque
 
 
+def _one_upright_frame(img, path: Path) -> None:
+    """Refuse what a viewer and map_server would read differently: several frames (an
+    animation, a multi-page TIFF), or an EXIF orientation that turns or flips the pixels
+    (viewers apply it, map_server and Nav2 do not)."""
+    frames = getattr(img, "n_frames", 1)
+    if isinstance(frames, int) and frames > 1:
+        img.close()
+        raise MapError(f"image holds {frames} frames (an animation or a multi-page file); "
+                       "a map is a single image", path=path)
+    try:
+        orientation = img.getexif().get(_EXIF_ORIENTATION)
+    except Exception:      # an unreadable EXIF block: nothing that turns the image
+        orientation = None
+    if orientation not in (None, 1):
+        img.close()
+        raise MapError(f"image has EXIF orientation {orientation!r} (turned or flipped): "
+                       "viewers show it turned, map_server reads the pixels as stored; save "
+                       "the pixels upright without the tag", path=path)
+
+
 def _load_image(path: Path, options: OccupancyOptions, resolution=None,
                 origin=(0.0, 0.0, 0.0)) -> OccupancyGrid:
-    img = _open_image(path)
+    img, fh = _open_image(path)
     try:
-        with img, warnings.catch_warnings():
+        with fh, img, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             maxval = _pnm_maxval(img)
             img.load()
@@ -378,7 +412,7 @@ def _number(doc, key, value, *, positive=False):
     v = value
     if isinstance(v, str):
         try:
-            v = float(v.strip())
+            v = parse_number(v)
         except ValueError:
             raise doc.error(MapError, "must be a number", keypath, value=value) from None
     elif isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -403,7 +437,7 @@ def _negate(doc, value) -> bool:
 
 
 def _load_ros(path: Path, overrides: dict[str, Any]) -> LoadedMap:
-    doc = load_yaml(path, MapError, "ROS map YAML")
+    doc = load_yaml(path, MapError, "ROS map YAML", limit=MAX_ROS_YAML_BYTES)
     data = doc.data
     if not isinstance(data, dict):
         raise doc.error(MapError, "a ROS map YAML must be a mapping of keys (image, "
@@ -442,7 +476,7 @@ def _load_ros(path: Path, overrides: dict[str, Any]) -> LoadedMap:
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
-    if not image_path.exists():
+    if not os.path.exists(image_path):     # never raises (a name too long is "missing")
         raise doc.error(MapError, f"image file {str(image_path)!r} does not exist", ("image",))
     try:
         grid = _load_image(image_path, opts, resolution=resolution, origin=origin)
@@ -504,12 +538,10 @@ def _movingai_header(path: Path, fh, size: int) -> tuple[int, int, int, int]:
 
 def _load_movingai(path: Path, unknown_is_free: bool = False) -> OccupancyGrid:
     try:
-        size = path.stat().st_size
-        if path.is_dir():
-            raise MapError("map file is a directory, not a file", path=path)
-        if size == 0:
-            raise MapError("map file is empty (0 bytes)", path=path)
-        with open(path, "rb") as fh:
+        with open_input(path, MapError, "map file") as fh:
+            size = os.fstat(fh.fileno()).st_size
+            if size == 0:
+                raise MapError("map file is empty (0 bytes)", path=path)
             h, w, offset, map_line = _movingai_header(path, fh, size)
             body_bytes = size - offset
             # Every row needs w characters: refuse before reading or allocating anything.
@@ -524,7 +556,7 @@ def _load_movingai(path: Path, unknown_is_free: bool = False) -> OccupancyGrid:
                 raise MapError(f"file holds {body_bytes} bytes of map, far more than its "
                                f"{h} x {w} header says", path=path)
             fh.seek(offset)
-            body = fh.read()
+            body = fh.read(body_bytes)       # no more than fstat said, if the file grows
     except FileNotFoundError:
         raise MapError("map file not found", path=path) from None
     except IsADirectoryError:

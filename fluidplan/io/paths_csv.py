@@ -18,9 +18,13 @@ import math
 import numpy as np
 
 from ..core.grid import Frame
-from ..core.path import MOTIONS
-from ._csvfmt import fixed_columns, join_columns, text_column
+from ..core.path import MOTIONS, POSE_DECIMALS
+from ..errors import InputError
+from ._csvfmt import MAX_ABS, fixed_columns, join_columns, text_column
 from .atomic import atomic_write
+from .files import STDIN, GiB, read_text
+from .names import csv_text, name_from_csv
+from .numbers import parse_number
 
 __all__ = ["PATH_COLUMNS", "WRITTEN_COLUMNS", "SUMMARY_COLUMNS", "write_paths_csv",
            "write_summary_csv", "summary_rows", "paths_csv_bytes", "read_paths_csv"]
@@ -33,6 +37,8 @@ SUMMARY_COLUMNS = ("path_id", "status", "steps", "length", "min_clearance", "sta
                    "start_y", "goal_x", "goal_y", "seconds", "reason")
 
 
+#: The largest paths.csv read back (tens of millions of poses).
+MAX_PATHS_BYTES = 2 * GiB
 #: The columns that place a pose: a paths.csv must give them as finite numbers.
 _POSE_COLUMNS = frozenset(("step", "x", "y", "theta", "col", "row"))
 
@@ -60,18 +66,46 @@ def paths_csv_bytes(paths, frame: Frame) -> bytes:
     top = float(np.nanmax(np.abs(phi))) if np.isfinite(phi).any() else 1.0
     phi_dec = int(np.clip(12 - math.ceil(math.log10(max(top, 1e-300))), 6, 15))
     xy = _xy_decimals(frame)
-    same_xy = frame.kind == "grid" and xy == 3   # the grid frame *is* col, row: format once
-    specs = [(step, 0), (col, 3), (row, 3), (theta, theta_dec), (phi, phi_dec), (speed, 6),
-             (tm, 4)]
+    # the grid frame *is* col, row: format once
+    same_xy = frame.kind == "grid" and xy == POSE_DECIMALS
+    specs = [(step, 0), (col, POSE_DECIMALS), (row, POSE_DECIMALS), (theta, theta_dec),
+             (phi, phi_dec), (speed, 6), (tm, 4)]
     if not same_xy:
         specs += [(x, xy), (y, xy)]
+    for name, (values, dec) in zip(("step", "col", "row", "theta", "phi", "speed", "time", "x",
+                                    "y"), specs, strict=False):
+        _check_representable("paths.csv", name, values, dec, allow_nan=name == "phi")
     step_b, col_b, row_b, theta_b, phi_b, speed_b, tm_b, *xy_b = fixed_columns(specs)
     x_b, y_b = xy_b if xy_b else (col_b, row_b)
     labels = text_column(list(MOTIONS), [1] * len(MOTIONS))
     motion_b = labels[np.concatenate([p.motions() for p in done])]
-    cols = [text_column([_csv_field(p.name) for p in done], counts),
+    cols = [text_column([_csv_field(csv_text(p.name)) for p in done], counts),
             step_b, x_b, y_b, theta_b, col_b, row_b, phi_b, speed_b, tm_b, motion_b]
     return header + join_columns(cols)
+
+
+#: What a value too large for a column most likely comes from, for the message.
+_CAUSES = {"time": "the speeds (speed.min, speed.alpha) are too slow for this map",
+           "seconds": "the speeds (speed.min, speed.alpha) are too slow for this map",
+           "x": "the map's origin and resolution", "y": "the map's origin and resolution",
+           "length": "the map's resolution"}
+
+
+def _check_representable(what: str, column: str, values, decimals: int, *,
+                         allow_nan: bool = False) -> None:
+    """Refuse values a column cannot write as a plain decimal with ``decimals`` digits
+    (non-finite, or too large for them): an input that validated must still not write
+    ``nan`` or a number of hundreds of digits."""
+    v = np.asarray(values, dtype=np.float64)
+    limit = MAX_ABS / 10.0 ** decimals
+    with np.errstate(invalid="ignore"):
+        bad = (np.abs(v) >= limit) | (np.isinf(v) | (np.isnan(v) & (not allow_nan)))
+    if bad.any():
+        got = float(v[np.argmax(bad)])
+        cause = _CAUSES.get(column)
+        raise InputError(f"column {column!r} would hold {got:g}, which {what} cannot write "
+                         f"(at most {limit:g} with {decimals} decimals)"
+                         + (f"; check {cause}" if cause else ""), path=None)
 
 
 def _csv_field(text: str) -> str:
@@ -82,7 +116,10 @@ def _csv_field(text: str) -> str:
 
 
 def write_paths_csv(target, paths, frame: Frame) -> None:
-    data = paths_csv_bytes(paths, frame)
+    try:
+        data = paths_csv_bytes(paths, frame)
+    except InputError as exc:
+        raise exc.at(path=target) from None
     with atomic_write(target, "wb") as fh:
         fh.write(data)
 
@@ -126,11 +163,17 @@ def summary_rows(paths, frame: Frame, default_goal=None) -> list[dict]:
 def write_summary_csv(target, paths, frame: Frame, default_goal=None) -> list[dict]:
     rows = summary_rows(paths, frame, default_goal)
     xy = _xy_decimals(frame)
+    for column, dec in (("length", xy), ("min_clearance", xy), ("seconds", 6)):
+        values = [r[column] for r in rows if r[column] is not None]
+        try:
+            _check_representable("summary.csv", column, values, dec)
+        except InputError as exc:
+            raise exc.at(path=target) from None
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(SUMMARY_COLUMNS)
     for r in rows:
-        w.writerow([r["path_id"], r["status"], r["steps"], _fmt(r["length"], xy),
+        w.writerow([csv_text(r["path_id"]), r["status"], r["steps"], _fmt(r["length"], xy),
                     _fmt(r["min_clearance"], xy), _fmt(r["start_x"], xy),
                     _fmt(r["start_y"], xy), _fmt(r["goal_x"], xy), _fmt(r["goal_y"], xy),
                     _fmt(r["seconds"], 6), r["reason"]])
@@ -140,44 +183,43 @@ def write_summary_csv(target, paths, frame: Frame, default_goal=None) -> list[di
 
 
 def read_paths_csv(path) -> dict[str, dict[str, np.ndarray]]:
-    """Read a ``paths.csv`` back: ``{path_id: {column: array}}`` (for render and tests)."""
-    from ..errors import InputError
+    """Read a ``paths.csv`` back: ``{path_id: {column: array}}`` (for render and tests).
 
+    ``-`` is standard input.  The file is read as the start list is: a regular
+    file (:mod:`fluidplan.io.files`), UTF-8 with or without a byte-order mark,
+    numbers in ASCII decimals only; a ``path_id`` neutralised against formula
+    injection (:func:`fluidplan.io.names.csv_text`) reads back as the name.
+    """
+    text = read_text(path, InputError, "paths file", limit=MAX_PATHS_BYTES, allow_stdin=True)
+    shown = "<stdin>" if str(path) == STDIN else path
     out: dict[str, dict[str, list]] = {}
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            if header is None or [h.strip() for h in header][:len(PATH_COLUMNS)] != list(
-                    PATH_COLUMNS):
-                raise InputError(f"not a paths.csv: the header must be {','.join(PATH_COLUMNS)}",
-                                 path=path, line=1)
-            n = reader.line_num + 1               # the line the next row starts on
-            for row in reader:
-                line, n = n, reader.line_num + 1  # a quoted field may span lines
-                if not row:
-                    continue
-                if len(row) < len(PATH_COLUMNS):
-                    raise InputError(f"expected {len(PATH_COLUMNS)} values", path=path,
-                                     line=line)
-                d = out.setdefault(row[0], {c: [] for c in PATH_COLUMNS[1:]})
-                for c, v in zip(PATH_COLUMNS[1:], row[1:], strict=False):
-                    try:
-                        x = float(v)
-                    except ValueError:
-                        raise InputError(f"column {c!r} is not a number", path=path,
-                                         line=line, value=v) from None
-                    if c in _POSE_COLUMNS and not math.isfinite(x):
-                        raise InputError(f"column {c!r} must be finite", path=path,
-                                         line=line, value=v)
-                    d[c].append(x)
+        header = next(reader, None)
+        if header is None or [h.strip() for h in header][:len(PATH_COLUMNS)] != list(
+                PATH_COLUMNS):
+            raise InputError(f"not a paths.csv: the header must be {','.join(PATH_COLUMNS)}",
+                             path=shown, line=1)
+        n = reader.line_num + 1               # the line the next row starts on
+        for row in reader:
+            line, n = n, reader.line_num + 1  # a quoted field may span lines
+            if not row:
+                continue
+            if len(row) < len(PATH_COLUMNS):
+                raise InputError(f"expected {len(PATH_COLUMNS)} values", path=shown,
+                                 line=line)
+            d = out.setdefault(name_from_csv(row[0]), {c: [] for c in PATH_COLUMNS[1:]})
+            for c, v in zip(PATH_COLUMNS[1:], row[1:], strict=False):
+                try:
+                    x = parse_number(v)
+                except ValueError:
+                    raise InputError(f"column {c!r} is not a number", path=shown,
+                                     line=line, value=v) from None
+                if c in _POSE_COLUMNS and not math.isfinite(x):
+                    raise InputError(f"column {c!r} must be finite", path=shown,
+                                     line=line, value=v)
+                d[c].append(x)
     except csv.Error as exc:
-        raise InputError(f"not valid CSV ({exc})", path=path,
-                         line=getattr(reader, "line_num", None)) from None
-    except FileNotFoundError:
-        raise InputError("paths file not found", path=path) from None
-    except UnicodeDecodeError:
-        raise InputError("paths file is not UTF-8 text", path=path) from None
-    except IsADirectoryError:
-        raise InputError("paths file is a directory", path=path) from None
+        raise InputError(f"not valid CSV ({exc})", path=shown,
+                         line=reader.line_num or None) from None
     return {k: {c: np.asarray(v) for c, v in d.items()} for k, d in out.items()}

@@ -40,7 +40,9 @@ from ..core.shapes.footprint import Lattice
 from ..core.shapes.shape import Shape
 from ..core.solution import ShapeSpace, Solution
 from ..errors import InputError, PotentialFileError
+from ..system import available_memory, memory_limit_source
 from .atomic import atomic_write
+from .files import open_input
 from .maps import MAX_CELLS
 
 __all__ = ["save_solution", "load_solution", "solution_meta", "potential_meta", "phi_digest",
@@ -503,22 +505,30 @@ def _tables(path: Path, members: dict[str, _Member], i: int, entry: dict, where:
     return tables
 
 
-def load_solution(path) -> tuple[Solution, dict]:
-    """Load and validate ``potential.npz``; returns ``(solution, meta)``."""
+def load_solution(path, *, expect=None) -> tuple[Solution, dict]:
+    """Load and validate ``potential.npz``; returns ``(solution, meta)``.
+
+    ``expect(meta)``, if given, judges the meta before any array is read (e.g.
+    against the scenario's map) and raises to refuse the file.  Every array's
+    declared size is checked against meta and against the memory this process
+    may still allocate before the first one is read; the map (1 byte a cell)
+    is read and checked against ``meta.map_sha256`` before ``phi`` (8).
+    """
     path = Path(path)
-    if not path.exists():
-        raise _fail(path, "potential file not found")
-    if path.is_dir():
-        raise _fail(path, "potential file is a directory")
+    fh = open_input(path, PotentialFileError, "potential file")    # a regular file only
     try:
-        zf = zipfile.ZipFile(path)
+        zf = zipfile.ZipFile(fh)
     except zipfile.BadZipFile as exc:
+        fh.close()
         raise _fail(path, f"truncated or corrupt potential file ({exc})") from None
     except OSError as exc:
+        fh.close()
         raise _fail(path, f"cannot read potential file ({exc.strerror or exc})") from None
-    with zf:
+    with fh, zf:
         members = _members(path, zf)
         meta = _read_meta(path, members.pop("meta"))
+        if expect is not None:
+            expect(meta)
         h, w = meta["shape"]
         for key, m in members.items():
             kind = _SHAPE_MEMBER.fullmatch(key)
@@ -530,14 +540,24 @@ def load_solution(path) -> tuple[Solution, dict]:
                                       f"says {meta['shape']}")
                 raise _fail(path, f"{key!r} must be a {h} x {w} array like the map, found "
                                   f"shape {m.shape}")
-        phi, free = members["phi"].read(), members["free"].read()
+        _check_memory(path, members)
+        free = members["free"].read()
         state = members["state"].read() if "state" in members else None
-        point = _point_potential(path, meta, phi, free, state)
+        point = _point_potential(path, meta, members["phi"], free, state)
         spaces = _shape_spaces(path, members, meta, point)
     return Solution(point, spaces), meta
 
 
-def _point_potential(path: Path, meta: dict, phi, free, state) -> Potential:
+def _check_memory(path: Path, members: dict[str, _Member]) -> None:
+    """Refuse a file whose arrays, as declared, would not fit in the memory left."""
+    need = sum(m.nbytes for m in members.values())
+    avail = available_memory()
+    if avail is not None and need > avail:
+        raise _fail(path, f"its arrays declare {need / 2**30:.3g} GiB but only "
+                          f"{avail / 2**30:.3g} GiB can be allocated ({memory_limit_source()})")
+
+
+def _point_potential(path: Path, meta: dict, phi_member: _Member, free, state) -> Potential:
     if state is not None and state.max(initial=0) > 2:
         raise _fail(path, "'state' must be a uint8 array of 0/1/2 of phi's shape")
     unknown_free = meta.get("unknown") == "free"
@@ -565,6 +585,7 @@ def _point_potential(path: Path, meta: dict, phi, free, state) -> Potential:
     sources = ()
     if meta["source_model"] == "point" and isinstance(meta.get("sources"), list):
         sources = tuple(_endpoint_from(e) for e in meta["sources"])
+    phi = phi_member.read()                   # 8 bytes a cell: only once the map checks out
     _check_solved(path, phi, free, sinks, grid, meta["phi_sha256"], "'phi'")
     info = {k: meta[k] for k in INFO_KEYS if k in meta}
     return Potential(phi=phi, grid=grid, frame=frame, sinks=sinks, sources=sources,

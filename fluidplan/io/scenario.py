@@ -28,8 +28,10 @@ from ..core.problem import (
     check_balance,
     default_clearance,
 )
+from ..core.shapes.shape import MAX_POLYGON_VERTICES
 from ..errors import InputError, MapError, ScenarioError
 from .maps import MAP_MODES, LoadedMap, OccupancyOptions, load_map
+from .names import check_name
 from .starts_csv import read_starts
 from .yaml_lines import YamlDoc, load_yaml
 
@@ -47,6 +49,8 @@ ENDPOINT_KEYS = ("at", "rate")
 #: No scenario number is larger than this in size (metres, cells, rates, iterations...):
 #: beyond it, squares and coordinate conversions overflow float64.
 MAX_MAGNITUDE = 1e15
+#: The sizes a source's or sink's rate may have (only their ratios shape the flow).
+RATE_RANGE = (1e-6, 1e6)
 SHAPE_KEYS = {"rectangle": ("type", "length", "width"), "polygon": ("type", "points"),
               "circle": ("type", "radius")}
 
@@ -115,12 +119,14 @@ class _Reader:
             raise self.fail(f"must be at most {hi:g}", key, value)
         return int(v) if integer else v
 
-    def boolean(self, value, key) -> bool:
+    def boolean(self, value, key, *, ros: bool = False) -> bool:
+        """``true``/``false``; with ``ros`` also ``0``/``1``, as a ROS map YAML writes
+        ``negate`` (anything else, ``2`` or ``"yes"``, is refused)."""
         if isinstance(value, bool):
             return value
-        if value in (0, 1) and not isinstance(value, float):
+        if ros and type(value) is int and value in (0, 1):
             return bool(value)
-        raise self.fail("must be true or false", key, value)
+        raise self.fail("must be true or false" + (" (or 0/1)" if ros else ""), key, value)
 
     def string(self, value, key) -> str:
         if not isinstance(value, str):
@@ -180,6 +186,9 @@ def _shape(rd: _Reader, value, key, cell_size: float) -> Shape:
             pts = value["points"]
             if not isinstance(pts, list):
                 raise rd.fail("must be a list of [x, y] points", tuple(key) + ("points",), pts)
+            if len(pts) > MAX_POLYGON_VERTICES:     # before a point of it is read
+                raise rd.fail(f"a polygon may have at most {MAX_POLYGON_VERTICES} vertices; "
+                              "simplify the outline", tuple(key) + ("points",), len(pts))
             pts = [rd.point(p, tuple(key) + ("points", i)) for i, p in enumerate(pts)]
             shape = Shape("polygon", points=pts)
     except ScenarioError:
@@ -224,6 +233,11 @@ def _endpoints(rd: _Reader, value, key, grid, frame, sign: int) -> list[Endpoint
         rate = rd.number(item.get("rate", 1.0), k + ("rate",))
         if rate == 0:
             raise rd.fail("rate must not be zero", k + ("rate",), rate)
+        if not RATE_RANGE[0] <= abs(rate) <= RATE_RANGE[1]:
+            raise rd.fail(f"a rate must lie between {RATE_RANGE[0]:g} and {RATE_RANGE[1]:g} in "
+                          "size: the potential scales with the rates, and beyond them its "
+                          "values and gradients leave what float64 and the CSVs resolve",
+                          k + ("rate",), rate)
         if sign > 0 and rate < 0:
             raise rd.fail("a source's rate must be positive", k + ("rate",), rate)
         col, row = _on_map(rd, grid, frame, xy, k + ("at",), "point")
@@ -241,18 +255,16 @@ def _on_map(rd: _Reader, grid, frame, xy, key, what):
 def _load_map_for(rd: _Reader, data: dict, base: Path) -> tuple[LoadedMap, Frame]:
     if "map" not in data:
         raise rd.fail("missing required key 'map'")
-    if not isinstance(data["map"], str) or not data["map"].strip():
-        raise rd.fail("must be a path to the map file", ("map",), data["map"])
-    map_path = Path(data["map"])
+    map_path = _file_path(rd, data["map"], ("map",), "the map file")
     if not map_path.is_absolute():
         map_path = Path(os.path.normpath(base / map_path))
-    occ = rd.mapping(data.get("occupancy", {}) or {}, ("occupancy",), OCCUPANCY_KEYS)
+    occ = rd.mapping(_section(rd, data, "occupancy"), ("occupancy",), OCCUPANCY_KEYS)
     overrides: dict[str, Any] = {}
     for k in ("occupied_thresh", "free_thresh"):
         if k in occ:
             overrides[k] = rd.number(occ[k], ("occupancy", k), lo=0.0, hi=1.0)
     if "negate" in occ:
-        overrides["negate"] = rd.boolean(occ["negate"], ("occupancy", "negate"))
+        overrides["negate"] = rd.boolean(occ["negate"], ("occupancy", "negate"), ros=True)
     if "mode" in occ:
         overrides["mode"] = rd.choice(occ["mode"], ("occupancy", "mode"), MAP_MODES)
     if "unknown" in occ:
@@ -348,13 +360,27 @@ def _options(rd: _Reader, data: dict, frame: Frame):
 
 
 def _section(rd: _Reader, data: dict, key: str) -> dict:
-    """A top-level options section: absent or empty is the defaults, a mapping otherwise."""
+    """A top-level section: absent or null is the defaults, a mapping otherwise (``false``
+    or ``0`` is a mistake, not "no options")."""
     value = data.get(key)
     return {} if value is None else value
 
 
+def _file_path(rd: _Reader, value, key, what: str) -> Path:
+    """A file named in the scenario: text without control characters (a NUL cannot name a
+    file) and not blank; relative paths are resolved by the caller."""
+    if not isinstance(value, str) or not value.strip():
+        raise rd.fail(f"must be the path of {what}", key, value)
+    bad = next((ch for ch in value if ord(ch) < 32 or ord(ch) == 127), None)
+    if bad is not None:
+        raise rd.fail(f"a file name must not hold control characters (U+{ord(bad):04X})",
+                      key, value)
+    return Path(value)
+
+
 def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
-    robots_raw = data.get("robots", []) or []
+    robots_raw = data.get("robots")
+    robots_raw = [] if robots_raw is None else robots_raw
     if not isinstance(robots_raw, list):
         raise rd.fail("must be a list of robots", ("robots",), robots_raw)
     robots: list[Robot] = []
@@ -363,8 +389,10 @@ def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
         k = ("robots", i)
         rd.mapping(item, k, ROBOT_KEYS)
         name = item.get("name", f"robot{i + 1}")
-        if not isinstance(name, str) or not name.strip() or "," in name or "\n" in name:
-            raise rd.fail("must be a non-empty name without commas", k + ("name",), name)
+        try:
+            check_name(name)
+        except InputError as exc:
+            raise rd.fail(exc.message, k + ("name",), name) from None
         if name in names:
             raise rd.fail(f"duplicate robot name {name!r} (also robots[{names[name]}])",
                           k + ("name",), name)
@@ -395,7 +423,7 @@ def load_scenario(path: str | Path) -> Scenario:
     rd.mapping(data, (), TOP_KEYS)
     if "version" not in data:
         raise rd.fail("missing required key 'version' (this reader knows version 1)")
-    if data["version"] != 1 or isinstance(data["version"], bool):
+    if type(data["version"]) is not int or data["version"] != 1:    # not 1.0, not true
         raise rd.fail("unsupported scenario version; this reader knows version 1",
                       ("version",), data["version"])
     loaded, frame = _load_map_for(rd, data, path.parent)
@@ -436,15 +464,11 @@ def load_scenario(path: str | Path) -> Scenario:
     starts: tuple[Robot, ...] = ()
     starts_path = None
     if "starts" in data:
-        value = data["starts"]
-        if isinstance(value, str):
-            starts_path = Path(value)
-            if not starts_path.is_absolute():
-                starts_path = Path(os.path.normpath(path.parent / starts_path))
-            starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots)))
-        else:
-            raise rd.fail("must be the path of a CSV file with columns x,y[,theta][,name]",
-                          ("starts",), value)
+        starts_path = _file_path(rd, data["starts"], ("starts",),
+                                 "a CSV file with columns x,y[,theta][,name]")
+        if not starts_path.is_absolute():
+            starts_path = Path(os.path.normpath(path.parent / starts_path))
+        starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots)))
 
     try:
         problem = Problem(grid=grid, frame=frame, sinks=tuple(sinks), sources=tuple(sources),

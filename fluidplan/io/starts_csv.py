@@ -16,21 +16,23 @@ from pathlib import Path
 
 from ..core.grid import Frame
 from ..core.problem import Robot
-from ..errors import StartsError
-from .yaml_lines import read_text
+from ..errors import InputError, StartsError
+from .files import STDIN, GiB, read_text
+from .names import check_name
+from .numbers import parse_number
 
 __all__ = ["read_starts", "parse_starts_text", "START_COLUMNS", "MAX_COORDINATE"]
 
 START_COLUMNS = ("x", "y", "theta", "name")
 #: The largest coordinate we accept (beyond it, frame conversions overflow float64).
 MAX_COORDINATE = 1e15
+#: The largest start list read (tens of millions of starts).
+MAX_STARTS_BYTES = GiB
 
 
 def _number(text: str, column: str, line: int, path) -> float:
     try:
-        if "_" in text:         # float() reads "3_0" as 30; no CSV writer means that
-            raise ValueError(text)
-        v = float(text)
+        v = parse_number(text)      # ASCII decimals only: not "3_0", not Unicode digits
     except ValueError:
         raise StartsError(f"column {column!r} is not a number", path=path, line=line,
                           value=text) from None
@@ -55,7 +57,8 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
     for c in cols:
         if c not in START_COLUMNS:
             hint = " (is the header line missing?)" if _looks_numeric(c) else ""
-            raise StartsError(f"unknown column {c!r}; columns are x,y[,theta][,name]{hint}",
+            shown = c if len(c) <= 40 else c[:37] + "..."
+            raise StartsError(f"unknown column {shown!r}; columns are x,y[,theta][,name]{hint}",
                               path=path, line=header_line)
     if len(set(cols)) != len(cols):
         raise StartsError("a column is named twice in the header", path=path, line=header_line)
@@ -80,9 +83,10 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
         name = row[index["name"]].strip() if "name" in index else ""
         if not name:
             name = f"{prefix}{n}"
-        if any(ord(ch) < 32 or ord(ch) == 127 for ch in name):
-            raise StartsError("a start name must not hold control characters (a line break, "
-                              "a tab...)", path=path, line=line, value=name)
+        try:
+            check_name(name, "a start name")
+        except InputError as exc:
+            raise StartsError(exc.message, path=path, line=line, value=name) from None
         if name in names:
             raise StartsError(f"duplicate start name {name!r} (first on line {names[name]})",
                               path=path, line=line, value=name)
@@ -123,16 +127,17 @@ def _numbered_rows(text: str, path) -> list[tuple[int, list[str]]]:
 
 def _looks_numeric(text: str) -> bool:
     try:
-        float(text)
+        parse_number(text)
         return True
     except ValueError:
         return False
 
 
 def read_starts(path: str | Path, frame: Frame, *, taken=()) -> list[Robot]:
-    """Read a start CSV file (see the module docstring)."""
-    path = Path(path)
-    text = read_text(path, StartsError, "start list")
-    return parse_starts_text(text, frame, path=path, taken=taken)
+    """Read a start CSV file (see the module docstring); ``-`` is standard input."""
+    text = read_text(path, StartsError, "start list", limit=MAX_STARTS_BYTES,
+                     allow_stdin=True)
+    shown = "<stdin>" if str(path) == STDIN else path
+    return parse_starts_text(text, frame, path=shown, taken=taken)
 
 

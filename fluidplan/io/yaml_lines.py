@@ -16,10 +16,15 @@ from typing import Any
 import yaml
 
 from ..errors import InputError
+from .files import MiB, read_text
 
-__all__ = ["YamlDoc", "load_yaml", "read_text", "format_key"]
+__all__ = ["YamlDoc", "load_yaml", "format_key", "MAX_YAML_BYTES"]
 
 KeyPath = tuple  # of str | int
+#: The largest YAML file read.  A scenario of thousands of robots is well under 1 MiB (many
+#: starts belong in its start list); PyYAML composes about 0.3 MiB a second of flow
+#: lists, so the cap also bounds the time a file can take to parse (~15 s).
+MAX_YAML_BYTES = 4 * MiB
 
 
 def format_key(path: KeyPath) -> str:
@@ -71,22 +76,6 @@ _Loader.add_implicit_resolver(
     list("-+0123456789"))
 
 
-def read_text(path: Path, error_cls, what: str) -> str:
-    """Read a text file or raise ``error_cls`` naming it (missing, a folder, binary...)."""
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise error_cls(f"{what} not found", path=path) from None
-    except IsADirectoryError:
-        raise error_cls(f"{what} is a directory, not a file", path=path) from None
-    except OSError as exc:
-        raise error_cls(f"cannot read {what}: {exc.strerror or exc}", path=path) from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise error_cls(f"{what} is not UTF-8 text (byte {exc.start})", path=path) from None
-
-
 def _index(root: yaml.Node, lines: dict, doc_path: Path, error_cls) -> None:
     """Record the line of every key path; refuse duplicate and non-scalar keys.
 
@@ -122,10 +111,14 @@ def _index(root: yaml.Node, lines: dict, doc_path: Path, error_cls) -> None:
                 list(enumerate(node.value))))
 
 
-def load_yaml(path: str | Path, error_cls=InputError, what: str = "YAML file") -> YamlDoc:
-    """Parse one YAML document, keeping line numbers; syntax errors name the line."""
+def load_yaml(path: str | Path, error_cls=InputError, what: str = "YAML file", *,
+              limit: int = MAX_YAML_BYTES) -> YamlDoc:
+    """Parse one YAML document, keeping line numbers; syntax errors name the line.
+
+    Only a regular file of at most ``limit`` bytes is read (:mod:`fluidplan.io.files`).
+    """
     path = Path(path)
-    text = read_text(path, error_cls, what)
+    text = read_text(path, error_cls, what, limit=limit)
     if not text.strip():
         raise error_cls(f"{what} is empty", path=path)
     deep = error_cls(f"{what} is nested too deeply (hundreds of levels)", path=path)

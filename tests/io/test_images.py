@@ -49,11 +49,15 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path):
     assert live_temporaries() == set()
 
 
-def test_a_failed_first_write_leaves_no_file(tmp_path):
+def test_a_failed_first_write_leaves_no_file_and_no_folder(tmp_path):
     with pytest.raises(RuntimeError):
-        save_png(_HalfWritten(), tmp_path / "new" / "o.png")
-    assert not (tmp_path / "new" / "o.png").exists()
-    assert list((tmp_path / "new").iterdir()) == []
+        save_png(_HalfWritten(), tmp_path / "new" / "deeper" / "o.png")
+    assert list(tmp_path.iterdir()) == []          # the folders it made are gone too
+    (tmp_path / "old").mkdir()
+    with pytest.raises(RuntimeError):
+        save_png(_HalfWritten(), tmp_path / "old" / "new" / "o.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["old"]   # a folder it found stays
+    assert list((tmp_path / "old").iterdir()) == []
 
 
 def test_inside_a_batch_the_png_appears_only_when_the_batch_commits(tmp_path):

@@ -36,6 +36,7 @@ from ..core.grid import Frame
 from ..core.path import turning_degrees
 from ..core.problem import Endpoint, PlannerOptions, Problem
 from ..errors import InputError
+from ..io.files import MiB, read_text
 from ..io.maps import load_map
 from . import peers
 from .common import Log, summary_stats
@@ -73,13 +74,14 @@ def _precision(text: str) -> float:
     return 0.5
 
 
+#: The largest .scen file read (the largest MovingAI ones are a few MiB).
+MAX_SCEN_BYTES = 64 * MiB
+
+
 def read_scen(path: Path) -> list[ScenProblem]:
     """All problems of a MovingAI ``.scen`` file (``version 1`` or ``1.0``, tab or space)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="strict")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read scenario file: {exc}", path=path) from None
+    text = read_text(path, InputError, "scenario file", limit=MAX_SCEN_BYTES)
     lines = text.splitlines()
     if not lines or not lines[0].strip().lower().startswith("version"):
         raise InputError("not a MovingAI scenario file (no 'version' header)", path=path,

@@ -10,14 +10,16 @@ reported as skipped.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 
 import click
 
 from ..errors import InputError
-from ..io.atomic import atomic_write, preflight_outputs
-from .console import emit_json
+from ..io.atomic import atomic_write, output_batch, preflight_outputs
+from .console import emit_json, result
+from .inputs import refuse_overwrite_inputs
 from .options import debug_option, json_option
 
 ALL_EPILOG = """\b
@@ -95,11 +97,19 @@ def _output(sections, *, as_json, markdown, quick, command, t0, machine=None) ->
     machine = machine or report.machine_info()
     machine["load_average_end"] = report._loadavg()
     total = time.perf_counter() - t0
-    if markdown:
-        text = report.render_markdown(sections, machine, command=command,
-                                      total_seconds=total, quick=quick)
-        with atomic_write(markdown, "w") as fh:
-            fh.write(text)
+    with output_batch():        # stdout first: a stdout that cannot be written leaves no file
+        if markdown:
+            text = report.render_markdown(sections, machine, command=command,
+                                          total_seconds=total, quick=quick)
+            with atomic_write(markdown, "w") as fh:
+                fh.write(text)
+        _emit(sections, machine, total, as_json=as_json, markdown=markdown)
+    return 0
+
+
+def _emit(sections, machine, total, *, as_json, markdown) -> None:
+    from ..bench import report
+
     if as_json:
         if len(sections) == 1:
             doc = {"machine": machine, **report.section_json(sections[0])}
@@ -109,17 +119,21 @@ def _output(sections, *, as_json, markdown, quick, command, t0, machine=None) ->
                    "targets": [g.as_dict() for s in sections for g in s.targets]}
         emit_json(_clean(doc))
     else:
-        click.echo(report.render_text(sections, machine), nl=False)
+        result(report.render_text(sections, machine), nl=False, escape=False)
         if markdown:
-            click.echo(f"wrote {markdown}")
-    return 0
+            result(f"wrote {markdown}")
 
 
-def _start(markdown):
+def _start(markdown, scen_files=None):
+    """Refuse a Markdown output that cannot be written or would overwrite an input (a
+    ``.scen`` file or its map, given or bundled), before any benchmark runs."""
     from ..bench import report
     from ..bench.common import Log
 
     if markdown:
+        if scen_files is not None:
+            inputs = [f for scen in scen_files for f in (scen, scen.with_suffix(""))]
+            refuse_overwrite_inputs([markdown], inputs)
         preflight_outputs([markdown])
     return report.machine_info(), time.perf_counter(), Log
 
@@ -278,12 +292,12 @@ def quality_cmd(scen_files, longest, stratified, methods, as_json, markdown, qui
         files = []
         for f in scen_files:
             p = Path(f)
-            if not p.is_file():
+            if not os.path.lexists(p):      # a FIFO or device: refused by the reader
                 raise InputError("scenario file not found", path=p)
             if not p.name.endswith(".scen"):
                 raise InputError("expected a MovingAI .scen file", path=p)
             files.append(p)
-    machine, t0, Log = _start(markdown)
+    machine, t0, Log = _start(markdown, quality.bundled_scen_files() if files is None else files)
     sec = quality.run(scen_files=files, methods=methods,
                       longest=quality.LONGEST if longest is None else longest,
                       stratified=quality.STRATIFIED if stratified is None else stratified,
@@ -333,7 +347,7 @@ def all_cmd(as_json, markdown, quick, quiet):
     """table1, scale, quality and reuse with their defaults, one after the other."""
     from ..bench import quality, reuse, scale, table1
 
-    machine, t0, Log = _start(markdown)
+    machine, t0, Log = _start(markdown, quality.bundled_scen_files())
     log = Log(quiet)
     sections = [table1.run(quick=quick, log=log), scale.run(quick=quick, log=log),
                 quality.run(quick=quick, log=log), reuse.run(quick=quick, log=log)]

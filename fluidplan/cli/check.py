@@ -6,8 +6,9 @@ import click
 
 from ..api import check_scenario
 from ..io.scenario import load_scenario
-from .console import emit_json
+from .console import emit_json, result, warn
 from .options import debug_option, json_option, quiet_option
+from .planning import WARNINGS
 
 EPILOG = """\b
 Examples:
@@ -31,30 +32,33 @@ def command(scenario, as_json, quiet):
     doc = check_scenario(load_scenario(scenario))
     starts = doc["starts"]
     frame_kind = doc["frame"]
-    for s in starts:
-        if not s["reaches_goal"]:
-            click.echo(f"fluidplan: warning: start {s['name']!r} at {s['at']} cannot reach "
-                       f"the goal: {s['status']} ({s['reason']})", err=True)
+    failed = [s for s in starts if not s["reaches_goal"]]
+    for s in failed[:WARNINGS]:        # named one by one up to plan's limit, then counted
+        warn(f"start {s['name']!r} at {s['at']} cannot reach the goal: {s['status']} "
+             f"({s['reason']})")
+    if len(failed) > WARNINGS:
+        warn(f"... and {len(failed) - WARNINGS} more starts that cannot reach the goal "
+             "(--json lists all)")
     if as_json:
         emit_json(doc)
     elif not quiet:
         m = doc["map"]
-        click.echo(f"scenario {doc['scenario']}: valid")
+        result(f"scenario {doc['scenario']}: valid")
         res = f", {m['resolution']} m/cell" if m["resolution"] else ""
-        click.echo(f"map {m['path']} ({m['kind']}): {m['width']} x {m['height']} cells{res}, "
+        result(f"map {m['path']} ({m['kind']}): {m['width']} x {m['height']} cells{res}, "
                    f"{frame_kind} frame")
-        click.echo(f"free: {doc['free_fraction']:.1%} of cells ({doc['free_cells']:,}), "
+        result(f"free: {doc['free_fraction']:.1%} of cells ({doc['free_cells']:,}), "
                    f"{doc['regions']} free region{'s' if doc['regions'] != 1 else ''}")
         for g in doc["goals"]:
-            click.echo(f"goal {g['at']}: region {g['region']} ({g['region_cells']:,} cells)")
+            result(f"goal {g['at']}: region {g['region']} ({g['region_cells']:,} cells)")
         for s in doc["sources"]:
-            click.echo(f"source {s['at']} rate {s['rate']:g}: region {s['region']}")
+            result(f"source {s['at']} rate {s['rate']:g}: region {s['region']}")
         ok = sum(1 for s in starts if s["reaches_goal"])
-        click.echo(f"starts: {len(starts)} ({ok} can reach a goal)")
+        result(f"starts: {len(starts)} ({ok} can reach a goal)")
         for s in starts[:50]:
             mark = "" if s["reaches_goal"] else f"  <- {s['status']}: {s['reason']}"
             shape = f" [{s['shape']}]" if s["shape"] else ""
-            click.echo(f"  {s['name']}{shape} {s['at']}: region {s['region']}{mark}")
+            result(f"  {s['name']}{shape} {s['at']}: region {s['region']}{mark}")
         if len(starts) > 50:
-            click.echo(f"  ... and {len(starts) - 50} more (--json lists all)")
+            result(f"  ... and {len(starts) - 50} more (--json lists all)")
     return 0

@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
-from ..api import load_solution, problem_from_map, robots_from
+from ..api import problem_from_map, robots_from
 from ..core.problem import Endpoint, Problem
 from ..core.solution import Solution
 from ..errors import InputError
-from ..io.maps import load_map
+from ..io.files import STDIN
+from ..io.maps import LoadedMap, load_map
+from ..io.potential_npz import load_solution as load_potential_file
 from ..io.scenario import Scenario, check_point_on_map, load_scenario
 from ..io.starts_csv import read_starts
 
@@ -18,15 +21,22 @@ __all__ = ["resolve_problem", "refuse_overwrite_inputs", "collect_starts",
 
 
 def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=None,
-                    tol=None, robot_radius=None) -> tuple[Problem, Scenario | None, Path]:
-    """The problem of ``solve``: a map and/or a scenario, a goal ``(x, y)``, solver options."""
+                    tol=None, robot_radius=None
+                    ) -> tuple[Problem, Scenario | None, Path, list]:
+    """The problem of ``solve``: a map and/or a scenario, a goal ``(x, y)``, solver options.
+
+    Returns ``(problem, scenario or None, map file, inputs)``; ``inputs`` are what
+    :func:`refuse_overwrite_inputs` must protect (the scenario, the maps loaded).
+    """
     scenario = None
     if scenario_arg is not None:
         scenario = load_scenario(scenario_arg)
         problem = scenario.problem
         map_path = scenario.map.path
+        inputs: list = [scenario]
         if map_arg is not None:
             other = load_map(map_arg)
+            inputs.append(other)
             if other.grid.sha256 != scenario.grid.sha256:
                 raise InputError(f"MAP is not the scenario's map ({scenario.map.path}); give "
                                  "one or the other", path=map_arg)
@@ -43,6 +53,7 @@ def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=No
         if goal is None:
             raise InputError("without a scenario, --goal X,Y is required", key="--goal")
         loaded = load_map(map_arg)
+        inputs = [loaded]
         try:
             problem = problem_from_map(loaded, goal)
         except InputError as exc:
@@ -64,7 +75,7 @@ def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=No
         problem = replace(problem, source_model=source_model)
     if robot_radius is not None:
         problem = replace(problem, robot_radius=robot_radius / problem.frame.cell_size)
-    return problem, scenario, Path(map_path)
+    return problem, scenario, Path(map_path), inputs
 
 
 def check_radius(solution: Solution, frame, robot_radius, scenario, potential_path,
@@ -91,19 +102,70 @@ def _text(point) -> str:
     return ",".join(f"{v:g}" for v in point)
 
 
+def input_files(inputs) -> list[tuple[Path, str]]:
+    """Every file the inputs read, with what each is: a :class:`Scenario` brings its map
+    (and a ROS map its image) and its start list; a :class:`LoadedMap` its image."""
+    out: list[tuple[Path, str]] = []
+    for item in inputs:
+        if item is None:
+            continue
+        if isinstance(item, Scenario):
+            out.append((item.path, "the scenario"))
+            if item.starts_path is not None:
+                out.append((item.starts_path, f"the start list of {item.path}"))
+            item = item.map
+        if isinstance(item, LoadedMap):
+            out.append((item.path, "the map"))
+            if item.image_path is not None and item.image_path != item.path:
+                out.append((item.image_path, f"the map image of {item.path}"))
+        elif isinstance(item, tuple):
+            out.append((Path(item[0]), item[1]))
+        elif str(item) != STDIN:
+            out.append((Path(item), "an input"))
+    return out
+
+
+def _identity(path: Path) -> tuple[Path, tuple[int, int] | None]:
+    """A file's resolved path, and its (device, inode) when it exists (a hard link or a
+    second name of it has the same)."""
+    try:
+        st = os.stat(path)
+        ino = (st.st_dev, st.st_ino)
+    except (OSError, ValueError):
+        ino = None
+    try:
+        return Path(os.path.realpath(path)), ino
+    except (OSError, ValueError):
+        return Path(path), ino
+
+
 def refuse_overwrite_inputs(outputs, inputs) -> None:
-    """Never overwrite an input with an output (data is never lost)."""
-    ins = {Path(p).resolve() for p in inputs if p is not None}
-    outs: set[Path] = set()
+    """Never overwrite an input with an output (data is never lost).
+
+    ``inputs`` are paths, or a :class:`Scenario` / :class:`LoadedMap` standing
+    for every file it read (:func:`input_files`): a scenario's map and start
+    list, a ROS map's image.  A file is the same by its resolved path or by its
+    inode (a hard link, a symbolic link, ``./x`` and ``x``).
+    """
+    ins: dict = {}
+    for p, what in input_files(inputs):
+        real, ino = _identity(p)
+        ins.setdefault(real, what)
+        if ino is not None:
+            ins.setdefault(ino, what)
+    outs: set = set()
     for out in outputs:
         if out is None:
             continue
-        resolved = Path(out).resolve()
-        if resolved in ins:
-            raise InputError("output would overwrite an input file", path=out)
-        if resolved in outs:        # e.g. --overlay OUTDIR/paths.csv
+        real, ino = _identity(Path(out))
+        hit = ins.get(real) or (ins.get(ino) if ino is not None else None)
+        if hit is not None:
+            raise InputError(f"output would overwrite an input file ({hit})", path=out)
+        if real in outs or (ino is not None and ino in outs):   # --overlay OUTDIR/paths.csv
             raise InputError("two outputs would be written to the same file", path=out)
-        outs.add(resolved)
+        outs.add(real)
+        if ino is not None:
+            outs.add(ino)
 
 
 def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
@@ -127,19 +189,90 @@ def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
     return starts
 
 
-def solution_and_scenario(potential_path, scenario_path
+def solution_and_scenario(potential_path, scenario_path, *, agree: bool = False
                           ) -> tuple[Solution, Scenario | None, object]:
     """Load a saved solution and, if given, the scenario it must have been solved for.
 
     Returns ``(solution, scenario or None, frame)``: the scenario's frame when
-    there is one, else the solution's.  A scenario on another map (by content,
-    not by name) is an input error naming the potential.
+    there is one, else the solution's.  The scenario is read first, so a
+    potential of another map (by content, not by name) is refused from its
+    meta, before any of its arrays is read.  With ``agree`` (``plan --reuse``,
+    which never solves), every other thing the scenario asks of the potential
+    must hold too (:func:`check_agreement`).
     """
-    solution = load_solution(potential_path)
     if scenario_path is None:
+        solution = load_potential_file(potential_path)[0]
         return solution, None, solution.frame
     scen = load_scenario(scenario_path)
-    if scen.grid.sha256 != solution.grid.sha256:
-        raise InputError(f"the potential was solved on another map than the scenario's "
-                         f"({scen.map.path}); solve it again", path=potential_path)
+
+    def same_map(meta: dict) -> None:
+        if meta.get("map_sha256") != scen.grid.sha256:
+            raise InputError(f"the potential was solved on another map than the scenario's "
+                             f"({scen.map.path}); solve it again", path=potential_path)
+
+    solution = load_potential_file(potential_path, expect=same_map)[0]
+    if agree:
+        check_agreement(solution, scen, potential_path)
     return solution, scen, scen.frame
+
+
+def check_agreement(solution: Solution, scen: Scenario, potential_path) -> None:
+    """What a scenario asks for and a saved potential lacks is exit 2, naming the key and
+    the value on each side (SPEC.md, Version 2: ``plan --reuse`` never solves): the frame
+    (and in the world frame its resolution and origin), the source model, the goal or
+    sinks, and explicit point sources.  The robot radius is :func:`check_radius`'s, a robot
+    shape the planner's (a missing shape names the command that adds it)."""
+    want, have = scen.problem, solution.point
+    fix = f"; plan --reuse never solves: fluidplan solve -s {scen.path} -o {potential_path}"
+
+    def refuse(key: str, asked, solved) -> InputError:
+        return InputError(f"the scenario asks for {asked} but the potential was solved for "
+                          f"{solved}{fix}", path=scen.path, key=key)
+
+    if scen.frame.kind != have.frame.kind:
+        raise refuse("frame", f"frame {scen.frame.kind}", f"frame {have.frame.kind}")
+    if scen.frame.kind == "world":
+        r0, r1 = scen.grid.resolution, have.grid.resolution
+        if not _close(r0, r1):
+            raise refuse("resolution", f"resolution {r0:g}", f"resolution {r1:g}")
+        o0, o1 = tuple(scen.grid.origin), tuple(have.grid.origin)
+        if not all(_close(a, b) for a, b in zip(o0, o1, strict=True)):
+            raise refuse("origin", f"origin {_nums(o0)}", f"origin {_nums(o1)}")
+    if want.source_model != have.source_model:
+        raise refuse("source_model", f"source_model {want.source_model}",
+                     f"source_model {have.source_model}")
+    if _endpoint_set(want.sinks) != _endpoint_set(have.sinks):
+        key = "goal" if len(want.sinks) == 1 and want.sinks[0].rate == -1.0 else "sinks"
+        raise refuse(key, f"{key} {_endpoints(scen.frame, want.sinks)}",
+                     f"{key} {_endpoints(scen.frame, have.sinks)}")
+    if (want.source_model == "point" and want.sources
+            and _endpoint_set(want.sources) != _endpoint_set(have.sources)):
+        raise refuse("sources", f"sources {_endpoints(scen.frame, want.sources)}",
+                     f"sources {_endpoints(scen.frame, have.sources)}")
+
+
+def _close(a, b) -> bool:
+    if a is None or b is None:
+        return a is b
+    return abs(float(a) - float(b)) <= 1e-9 * max(1.0, abs(float(a)), abs(float(b)))
+
+
+def _nums(values) -> str:
+    return "[" + ", ".join(f"{float(v):g}" for v in values) + "]"
+
+
+def _endpoint_set(points) -> set:
+    """Endpoints as the solver sees them: the cell each lies in and its rate."""
+    return {(e.cell, round(float(e.rate), 9)) for e in points}
+
+
+def _endpoints(frame, points) -> str:
+    """Endpoints in the scenario's frame: ``[x, y]``, with the rate where it is not 1."""
+    out = []
+    for e in sorted(points, key=lambda e: (e.cell, e.rate)):
+        x, y = frame.from_grid(e.x, e.y)
+        text = _nums((x, y))
+        if abs(abs(e.rate) - 1.0) > 1e-12:
+            text += f" rate {abs(e.rate):g}"
+        out.append(text)
+    return out[0] if len(out) == 1 else "[" + ", ".join(out) + "]"

@@ -10,18 +10,22 @@ option's name.
 from __future__ import annotations
 
 import math
+import os
+import re
+import stat
 from dataclasses import replace
 
 import click
 
 from ..core.problem import PLANNERS, SOLVERS, SOURCE_MODELS, SolverOptions
 from ..errors import InputError
+from ..io.numbers import NUMBER_FORM, parse_number
 from ..io.starts_csv import MAX_COORDINATE
 
 __all__ = ["debug_option", "json_option", "quiet_option", "scenario_option", "solver_options",
            "planner_option", "max_memory_option", "goal_option", "start_option",
            "robot_radius_option", "clearance_option", "spacing_option", "planner_overrides",
-           "parse_point", "parse_size"]
+           "parse_point", "parse_size", "NUMBER", "png_output"]
 
 
 def debug_option(f):
@@ -44,9 +48,7 @@ def parse_point(text: str, option: str, *, allow_theta: bool) -> tuple[float, ..
     vals = []
     for p in parts:
         try:
-            if "_" in p:
-                raise ValueError(p)
-            v = float(p)
+            v = parse_number(p)         # ASCII decimals: not "3_0", not Unicode digits
         except ValueError:
             raise bad(f"must be {form} with numbers") from None
         if not math.isfinite(v):
@@ -55,6 +57,43 @@ def parse_point(text: str, option: str, *, allow_theta: bool) -> tuple[float, ..
             raise bad(f"values must be at most {MAX_COORDINATE:g} in size")
         vals.append(v)
     return tuple(vals)
+
+
+class Number(click.ParamType):
+    """A number option read as every number of fluidplan is (:func:`parse_number`: ASCII
+    decimals, not ``3_0`` nor Unicode digits, which click's ``float`` accepts)."""
+
+    name = "number"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float):
+            return value
+        try:
+            return parse_number(str(value))
+        except ValueError:
+            self.fail(f"{value!r} is not {NUMBER_FORM}", param, ctx)
+
+
+NUMBER = Number()
+
+
+def png_output(ctx, param, value):
+    """A PNG output's path: it must end in ``.png`` (the only image format written), unless
+    it names a FIFO, a terminal or a null device, which are written through."""
+    if value is None:
+        return None
+    if os.path.splitext(value)[1].lower() != ".png" and not _special_file(value):
+        raise click.BadParameter(f"only PNG images are written; name the file *.png "
+                                 f"(got {value!r})")
+    return value
+
+
+def _special_file(path) -> bool:
+    try:
+        mode = os.stat(path).st_mode
+    except (OSError, ValueError):
+        return False
+    return stat.S_ISFIFO(mode) or stat.S_ISCHR(mode)
 
 
 def _goal(ctx, param, value):
@@ -67,21 +106,32 @@ def _starts(ctx, param, value):
 
 _UNITS = {"": 1, "B": 1, "K": 1 << 10, "KB": 1 << 10, "M": 1 << 20, "MB": 1 << 20,
           "G": 1 << 30, "GB": 1 << 30, "T": 1 << 40, "TB": 1 << 40}
+#: The largest size an option may give (1 PiB): more than any machine, far from overflow.
+MAX_SIZE = 1 << 50
+_SIZE = re.compile(r"\s*([0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE]([+-]?[0-9]+))?\s*([KMGT]?I?B?)\s*",
+                   re.ASCII | re.IGNORECASE)
 
 
 def parse_size(text: str, option: str = "--max-memory") -> int:
-    """``"4G"`` -> bytes; raises ``click.BadParameter``."""
-    t = text.strip().upper().replace("IB", "B")
-    num = t.rstrip("KMGTB")
-    unit = t[len(num):]
-    try:
-        value = float(num)
-    except ValueError:
-        raise click.BadParameter(f"{text!r} is not a size like 4G or 500M",
-                                 param_hint=option) from None
-    if unit not in _UNITS or value <= 0:
+    """``"4G"`` -> bytes; raises ``click.BadParameter``.
+
+    A positive decimal in ASCII digits with an optional unit (B, K, M, G, T,
+    with or without ``B``/``iB``, powers of 1024), at least 1 byte and at most
+    :data:`MAX_SIZE`: ``inf``, ``nan`` and ``1e400G`` are not sizes.
+    """
+    m = _SIZE.fullmatch(text)
+    unit = (m.group(3) if m else "").upper().replace("IB", "B")
+    if m is None or unit not in _UNITS or (unit == "B" and m.group(3).upper() == "IB"):
         raise click.BadParameter(f"{text!r} is not a size like 4G or 500M", param_hint=option)
-    return int(value * _UNITS[unit])
+    exponent = int(m.group(2) or 0)
+    if abs(exponent) > 30:
+        raise click.BadParameter(f"{text!r} is not a size between 1 byte and "
+                                 f"{MAX_SIZE >> 50} PiB", param_hint=option)
+    value = float(m.group(1)) * 10.0 ** exponent * _UNITS[unit]
+    if not (1 <= value <= MAX_SIZE):
+        raise click.BadParameter(f"{text!r} is not a size between 1 byte and "
+                                 f"{MAX_SIZE >> 50} PiB", param_hint=option)
+    return int(value)
 
 
 def _tol(ctx, param, value):
@@ -136,16 +186,16 @@ def _length(option):
 
 
 robot_radius_option = click.option(
-    "--robot-radius", type=float, default=None, metavar="R", callback=_length("--robot-radius"),
+    "--robot-radius", type=NUMBER, default=None, metavar="R", callback=_length("--robot-radius"),
     help="Plan point starts as discs of radius R (map units: metres on a ROS map): paths "
          "keep R from every wall. Default: the scenario's robot.radius, else 0.")
 clearance_option = click.option(
-    "--clearance", type=float, default=None, metavar="C", callback=_length("--clearance"),
+    "--clearance", type=NUMBER, default=None, metavar="C", callback=_length("--clearance"),
     help="Keep C (map units) from walls where the free space allows, as much as it allows "
          "elsewhere; never a reason to fail. Default: the scenario's planner.clearance, "
          "else 0.3 m on a world-frame map and 0 on a grid.")
 spacing_option = click.option(
-    "--spacing", type=float, default=None, metavar="D", callback=_length("--spacing"),
+    "--spacing", type=NUMBER, default=None, metavar="D", callback=_length("--spacing"),
     help="Poses at most D apart along every path (map units). Default: one cell.")
 
 
@@ -162,7 +212,7 @@ def planner_overrides(planner, frame, *, clearance=None, spacing=None):
 
 
 def solver_options(f):
-    f = click.option("--tol", type=float, default=None, callback=_tol,
+    f = click.option("--tol", type=NUMBER, default=None, callback=_tol,
                      help="Relative residual ||b - A phi|| / ||b|| to reach, between 0 and 1 "
                           "[1e-10].")(f)
     f = click.option("--solver", type=click.Choice(SOLVERS), default=None,

@@ -9,17 +9,21 @@ import click
 
 from ..errors import InputError
 from ..io.atomic import output_batch, preflight_outputs
+from .console import warn
 from .inputs import (
     check_radius,
     collect_starts,
     refuse_overwrite_inputs,
     solution_and_scenario,
 )
+from .notices import planner_notices
 from .options import (
     clearance_option,
     debug_option,
     json_option,
+    max_memory_option,
     planner_option,
+    png_output,
     quiet_option,
     robot_radius_option,
     scenario_option,
@@ -27,6 +31,7 @@ from .options import (
     start_option,
 )
 from .planning import PlanReport, plan_robots, planner_options, write_plan_files
+from .resources import guard_plan_memory
 
 EPILOG = """\b
 Examples:
@@ -43,7 +48,8 @@ Examples:
 @scenario_option
 @start_option
 @click.option("--starts", "starts_file", type=click.Path(dir_okay=False, path_type=str),
-              default=None, help="CSV of starts with a header: x,y[,theta][,name].")
+              default=None, help="CSV of starts with a header: x,y[,theta][,name]; - reads "
+                                 "it from standard input.")
 @planner_option
 @robot_radius_option
 @clearance_option
@@ -52,12 +58,13 @@ Examples:
               default="out", show_default=True,
               help="Folder for paths.csv and summary.csv.")
 @click.option("--overlay", type=click.Path(dir_okay=False, path_type=str), default=None,
-              help="Also draw the map, potential and paths into this PNG.")
+              callback=png_output, help="Also draw the map, potential and paths into this PNG.")
+@max_memory_option
 @json_option
 @quiet_option
 @debug_option
 def command(potential_path, scenario, start_args, starts_file, method, robot_radius, clearance,
-            spacing, outdir, overlay, as_json, quiet):
+            spacing, outdir, overlay, max_memory, as_json, quiet):
     """Trace a path from every start down a saved potential, without solving again.
 
     Starts come from --start, --starts and the scenario's robots and starts.
@@ -65,7 +72,7 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
     says why: unreachable, start_blocked, stuck, no_feasible_pose).
     """
     t0 = time.perf_counter()
-    solution, scen, frame = solution_and_scenario(potential_path, scenario)
+    solution, scen, frame = solution_and_scenario(potential_path, scenario, agree=True)
     check_radius(solution, frame, robot_radius, scen, potential_path, scenario)
     starts = collect_starts(frame, scen, start_args, starts_file)
     if not starts:
@@ -73,12 +80,18 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
                          "with robots or starts")
     out = Path(outdir)
     targets = [out / "paths.csv", out / "summary.csv", overlay]
-    refuse_overwrite_inputs(targets, [potential_path, scenario, starts_file])
+    refuse_overwrite_inputs(targets, [potential_path, scen, starts_file])
     preflight_outputs(targets)
     planner, speed = planner_options(scen, method, frame, clearance=clearance, spacing=spacing)
+    if not quiet:
+        for n in planner_notices(planner, starts, method=method, clearance=clearance,
+                                 spacing=spacing):
+            warn(n)
+    guard_plan_memory(solution, starts, max_memory, spacing=planner.spacing)
     paths = plan_robots(solution, starts, planner, speed, potential_path=potential_path,
-                        scenario_path=scenario)
-    with output_batch():    # all of paths.csv, summary.csv and the overlay, or none
+                        scenario_path=scenario, quiet=quiet or as_json)
+    # all of paths.csv, summary.csv and the overlay, or none; stdout first (see run)
+    with output_batch():
         rows, outputs = write_plan_files(out, paths, solution, frame, overlay)
-    return PlanReport(paths, planner, frame, rows, outputs).emit(as_json=as_json, quiet=quiet,
-                                                                  t0=t0)
+        return PlanReport(paths, planner, frame, rows, outputs).emit(as_json=as_json,
+                                                                      quiet=quiet, t0=t0)

@@ -6,15 +6,13 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import click
-
 from ..core.path import PlannedPath, Status
 from ..core.planner import MissingShapeError, Planner
 from ..core.problem import PlannerOptions, SpeedOptions, default_clearance
 from ..core.solution import Solution
 from ..errors import InputError
 from ..io.paths_csv import write_paths_csv, write_summary_csv
-from .console import emit_json
+from .console import emit_json, plan_with_progress, result, warn
 from .exitcodes import ExitCode
 from .options import planner_overrides
 
@@ -40,10 +38,11 @@ def planner_options(scenario, method: str | None, frame, *, clearance=None, spac
 
 
 def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: SpeedOptions, *,
-                potential_path=None, scenario_path=None) -> list[PlannedPath]:
-    """Plan every robot; a shape the saved solution lacks names the command that adds it."""
+                potential_path=None, scenario_path=None, quiet=True) -> list[PlannedPath]:
+    """Plan every robot; a shape the saved solution lacks names the command that adds it.
+    Progress on stderr (a terminal, not ``quiet``) for many starts."""
     try:
-        return Planner(solution, planner, speed).plan(robots)
+        return plan_with_progress(Planner(solution, planner, speed), robots, quiet=quiet)
     except MissingShapeError as exc:
         scen = scenario_path or "SCENARIO.yaml"
         out = potential_path or "potential.npz"
@@ -103,12 +102,12 @@ class PlanReport:
             for p in self.paths:
                 counts[p.status] = counts.get(p.status, 0) + 1
             detail = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
-            click.echo(f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
-                       + ", ".join(self.outputs.values()))
+            result(f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
+                   + ", ".join(self.outputs.values()))
             failed = [p for p in self.paths if p.status != Status.REACHED]
             for p in failed[:WARNINGS]:
-                click.echo(f"fluidplan: warning: {p.name}: {p.status} ({p.reason})", err=True)
+                warn(f"{p.name}: {p.status} ({p.reason})")
             if len(failed) > WARNINGS:
-                click.echo(f"fluidplan: warning: ... and {len(failed) - WARNINGS} more that did "
-                           "not reach their goal (summary.csv gives each reason)", err=True)
+                warn(f"... and {len(failed) - WARNINGS} more that did not reach their goal "
+                     "(summary.csv gives each reason)")
         return self.exit_code

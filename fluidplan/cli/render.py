@@ -5,12 +5,13 @@ from __future__ import annotations
 import click
 
 from ..errors import InputError
+from ..io.atomic import output_batch, preflight_outputs
 from ..io.images import save_png
 from ..io.traces import load_traces
 from ..overlay import DEFAULT_LAYERS, LEGENDS, SCALES, parse_layers, render_overlay
-from .console import emit_json
+from .console import emit_json, result, warn
 from .inputs import refuse_overwrite_inputs, solution_and_scenario
-from .options import debug_option, json_option, quiet_option, scenario_option
+from .options import debug_option, json_option, png_output, quiet_option, scenario_option
 
 EPILOG = """\b
 Examples:
@@ -53,7 +54,8 @@ def _scale(ctx, param, value) -> int | None:
               default=None, help="A paths.csv written by 'fluidplan plan' or 'fluidplan run' "
                                  "on this potential.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=str),
-              default="overlay.png", show_default=True, help="The PNG to write.")
+              default="overlay.png", show_default=True, callback=png_output,
+              help="The PNG to write.")
 @click.option("--layers", default=",".join(DEFAULT_LAYERS), show_default=True,
               metavar="LIST", callback=_layers,
               help="Comma list of map, potential, contours, flow, paths, robots (or all); "
@@ -86,7 +88,8 @@ def command(potential_path, paths_file, output, layers, scale, color_scale, lege
     """
     solution, scen, frame = solution_and_scenario(potential_path, scenario)
     pot = solution.point
-    refuse_overwrite_inputs([output], [potential_path, paths_file, scenario])
+    refuse_overwrite_inputs([output], [potential_path, paths_file, scen])
+    preflight_outputs([output])
     traces, warnings = [], []
     if paths_file is not None:
         shapes = {}
@@ -104,10 +107,17 @@ def command(potential_path, paths_file, output, layers, scale, color_scale, lege
             raise
         raise click.BadParameter(exc.message, param_hint=f"'{FLAGS[exc.key]}'") from None
     image = drawn.image
-    save_png(image, output)
+    with output_batch():                 # stdout first: a full stdout leaves no PNG either
+        save_png(image, output)
+        _report(drawn, traces, warnings, output, paths_file, as_json=as_json, quiet=quiet)
+    return 0
+
+
+def _report(drawn, traces, warnings, output, paths_file, *, as_json, quiet) -> None:
+    image = drawn.image
     if not quiet:
         for w in warnings:
-            click.echo(f"fluidplan: warning: {w}", err=True)
+            warn(w)
     if as_json:
         emit_json({"output": str(output), "width": image.width, "height": image.height,
                    "scale": drawn.scale, "layers": list(drawn.layers),
@@ -121,5 +131,4 @@ def command(potential_path, paths_file, output, layers, scale, color_scale, lege
             detail.append(f"phi on a {drawn.color_scale} scale")
         if paths_file is not None:
             detail.append(f"{len(traces)} path{'s' if len(traces) != 1 else ''}")
-        click.echo(f"wrote {output}: " + ", ".join(detail))
-    return 0
+        result(f"wrote {output}: " + ", ".join(detail))

@@ -12,8 +12,9 @@ from ..api import save_solution, solve
 from ..errors import ConvergenceError, InputError
 from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
-from .console import Progress
+from .console import Progress, warn
 from .inputs import refuse_overwrite_inputs
+from .notices import planner_notices, solver_notices
 from .options import (
     clearance_option,
     debug_option,
@@ -59,7 +60,7 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
                          key="robots")
     out = Path(outdir)
     targets = [out / n for n in ("potential.npz", "paths.csv", "summary.csv", "overlay.png")]
-    refuse_overwrite_inputs(targets, [scenario, scen.map.path, scen.starts_path])
+    refuse_overwrite_inputs(targets, [scen])
     preflight_outputs(targets)
     problem = scen.problem
     if robot_radius is not None:
@@ -76,11 +77,18 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
         progress.done()
     planner, speed = planner_options(scen, None, scen.frame, clearance=clearance,
                                      spacing=spacing)
-    paths = plan_robots(solution, starts, planner, speed)
-    with output_batch():    # the four outputs of a run are committed together, or none
+    if not quiet:
+        for n in solver_notices(solution) + planner_notices(planner, starts,
+                                                              clearance=clearance,
+                                                              spacing=spacing):
+            warn(n)
+    paths = plan_robots(solution, starts, planner, speed, quiet=quiet or as_json)
+    # the four outputs of a run are committed together, or none; stdout is written first,
+    # so that a stdout that cannot be written leaves no output either
+    with output_batch():
         save_solution(out / "potential.npz", solution, map_path=scen.map.path)
         rows, outputs = write_plan_files(out, paths, solution, scen.frame,
                                          out / "overlay.png")
-    outputs = {"potential": str(out / "potential.npz"), **outputs}
-    return PlanReport(paths, planner, scen.frame, rows, outputs).emit(as_json=as_json,
-                                                                       quiet=quiet, t0=t0)
+        outputs = {"potential": str(out / "potential.npz"), **outputs}
+        return PlanReport(paths, planner, scen.frame, rows, outputs).emit(
+            as_json=as_json, quiet=quiet, t0=t0)

@@ -8,9 +8,10 @@ import click
 
 from ..api import save_solution, solve
 from ..errors import ConvergenceError, InputError
-from ..io.atomic import preflight_outputs
-from .console import Progress, emit_json
+from ..io.atomic import output_batch, preflight_outputs
+from .console import Progress, emit_json, result, warn
 from .inputs import refuse_overwrite_inputs, resolve_problem
+from .notices import solver_notices
 from .options import (
     debug_option,
     goal_option,
@@ -52,10 +53,10 @@ def command(map_path, scenario, output, goal, solver, source_model, tol, robot_r
     The goal is a sink draining the fluid that every free cell of its region
     emits (source model "distributed"), so the potential serves any start.
     """
-    problem, scen, map_file = resolve_problem(map_path, scenario, goal,
-                                              source_model=source_model, solver=solver, tol=tol,
-                                              robot_radius=robot_radius)
-    refuse_overwrite_inputs([output], [map_file, scenario, map_path])
+    problem, scen, map_file, inputs = resolve_problem(
+        map_path, scenario, goal, source_model=source_model, solver=solver, tol=tol,
+        robot_radius=robot_radius)
+    refuse_overwrite_inputs([output], inputs)
     preflight_outputs([output])
     guard_memory(problem, max_memory)
     t0 = time.perf_counter()
@@ -67,12 +68,18 @@ def command(map_path, scenario, output, goal, solver, source_model, tol, robot_r
         raise exc.at(path=where) from None
     finally:
         progress.done()
-    meta = save_solution(output, solution, map_path=map_file)
-    if as_json:
-        emit_json({"output": output, **meta, "total_seconds": time.perf_counter() - t0})
-    elif not quiet:
-        h, w = meta["shape"]
-        click.echo(f"{output}: {w} x {h} map, {meta['solved_cells']:,} cells solved "
+    notices = solver_notices(solution)
+    with output_batch():        # stdout first: a stdout that cannot be written leaves no file
+        meta = save_solution(output, solution, map_path=map_file)
+        if not quiet:
+            for n in notices:
+                warn(n)
+        if as_json:
+            emit_json({"output": output, **meta, "warnings": notices,
+                       "total_seconds": time.perf_counter() - t0})
+        elif not quiet:
+            h, w = meta["shape"]
+            result(f"{output}: {w} x {h} map, {meta['solved_cells']:,} cells solved "
                    f"({meta['source_model']} source), {meta['solver']}: "
                    f"{meta['iterations']} iterations, relative residual "
                    f"{meta['residual']:.1e}, {meta['seconds']:.2f} s")

@@ -12,10 +12,15 @@ Each case is asserted for
 from __future__ import annotations
 
 import csv
+import os
+import socket
+import stat
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
+import pytest
 from PIL import Image
 
 FLUIDPLAN = Path(sys.executable).with_name("fluidplan")
@@ -89,3 +94,94 @@ def bad_images(folder: Path, room_png: Path) -> dict[str, tuple[Path, str]]:
 
 
 BAD_IMAGES = ("missing", "empty", "corrupt", "not-an-image", "a-folder", "all-obstacle")
+
+
+# -- hostile files (issue 14): special files, made only under a test's own folder -----------
+
+def fifo(path: Path) -> Path:
+    os.mkfifo(path)
+    return path
+
+
+def device(path: Path, major: int, minor: int, *, block: bool = False) -> Path:
+    """A device node under a test's folder (never a real /dev entry); skips without
+    CAP_MKNOD.  (1, 3) is a null device, (1, 5) a zero device, (1, 7) a full device;
+    majors 240-254 are reserved for local use: opening such a node fails (ENXIO), so a
+    test can never write anywhere through one."""
+    kind = stat.S_IFBLK if block else stat.S_IFCHR
+    try:
+        os.mknod(path, kind | 0o666, os.makedev(major, minor))
+    except (PermissionError, OSError) as exc:
+        pytest.skip(f"cannot make device nodes here ({exc})")
+    return path
+
+
+def unix_socket(path: Path) -> Path:
+    s = socket.socket(socket.AF_UNIX)
+    try:
+        s.bind(str(path))
+    except OSError as exc:          # a path too long for a socket address
+        pytest.skip(f"cannot bind a socket here ({exc})")
+    finally:
+        s.close()
+    return path
+
+
+class FifoReader(threading.Thread):
+    """Reads a FIFO to its end in a thread (what a pipeline's next step would do)."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__(daemon=True)
+        self.path, self.data = path, b""
+
+    def run(self) -> None:
+        with open(self.path, "rb") as fh:
+            self.data = fh.read()
+
+
+def is_kind(path: Path, kind) -> bool:
+    """``path`` (not followed) is still of ``kind``: stat.S_ISCHR, S_ISFIFO, ..."""
+    return kind(os.lstat(path).st_mode)
+
+
+def temporaries(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.startswith(".")
+                  and p.name.endswith(".tmp")) if folder.is_dir() else []
+
+
+def scenario_with_inputs(folder: Path, png: Path) -> dict[str, Path]:
+    """A scenario that reaches three files indirectly: its map, its start list, and a ROS
+    map whose image is a PGM (a second scenario on it).  Returns every path by name."""
+    Image.open(png).save(folder / "room.pgm")
+    write(folder / "ros.yaml", "image: room.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n")
+    write(folder / "st.csv", "x,y,name\n10,25,csv\n")
+    scen = write(folder / "s.yaml", f"version: 1\nmap: {png.name}\ngoal: [35, 20]\n"
+                                    "robots: [{name: a, start: [3, 3]}]\nstarts: st.csv\n")
+    ros_scen = write(folder / "r.yaml", "version: 1\nmap: ros.yaml\ngoal: [17.75, 4.75]\n"
+                                        "robots: [{name: a, start: [1.75, 13.25]}]\n")
+    return {"scenario": scen, "ros_scenario": ros_scen, "map": png, "starts": folder / "st.csv",
+            "ros": folder / "ros.yaml", "pgm": folder / "room.pgm"}
+
+
+def snapshot(paths) -> dict[Path, bytes]:
+    return {p: p.read_bytes() for p in paths}
+
+
+def assert_same(before: dict[Path, bytes]) -> None:
+    for p, data in before.items():
+        assert p.read_bytes() == data, p
+
+
+def endless(folder: Path, kind: str, name: str) -> tuple[Path, str]:
+    """An input that never ends or never opens, and what its refusal says: a FIFO nobody
+    writes to, a zero device, or a sparse file of ``size`` (kind "sparse:<bytes>")."""
+    path = folder / name
+    if kind == "fifo":
+        return fifo(path), "FIFO (named pipe), not a regular file"
+    if kind == "zero":
+        return device(path, 1, 5), "character device, not a regular file"
+    if kind.startswith("sparse:"):
+        with open(path, "wb") as fh:
+            fh.truncate(int(kind.split(":")[1]))
+        return path, "more than the"
+    raise ValueError(kind)

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
+from tests.cli.failures import one_line_error, write
+
 
 def test_check_reports_regions_and_warns(cli, room_map, tmp_path):
     path, _ = room_map
@@ -93,3 +97,81 @@ def test_check_is_shape_aware_and_agrees_with_run(cli, tmp_path):
     assert r.code == 3
     ran = {p["path_id"]: (p["status"], p["reason"]) for p in json.loads(r.out)["paths"]}
     assert ran == got
+
+
+def test_a_polygon_of_thousands_of_vertices_is_refused_at_once(cli, room):
+    """Validation was quadratic in pure Python: 5000 vertices hung ``check``.  The reader
+    refuses more than the cap before reading a point, naming the key and the count."""
+    import math
+
+    from fluidplan.core.shapes.shape import MAX_POLYGON_VERTICES
+
+    folder, _, _ = room
+    for n in (MAX_POLYGON_VERTICES + 1, 5000):
+        pts = ", ".join(f"[{2 * math.cos(6.283 * k / n):.5f}, {2 * math.sin(6.283 * k / n):.5f}]"
+                        for k in range(n))
+        scen = write(folder / "s.yaml", "version: 1\nmap: room.png\ngoal: [35, 20]\nrobots:\n"
+                     f"  - {{name: blob, start: [5, 5, 0], shape: {{type: polygon, points: "
+                     f"[{pts}]}}}}\n")
+        r = cli("check", scen)
+        one_line_error(r, 2, "s.yaml:5", "robots[0].shape.points",
+                       f"at most {MAX_POLYGON_VERTICES} vertices", f"(got {n})")
+    # at the cap, a valid polygon is checked (and fast: the test is vectorised)
+    n = MAX_POLYGON_VERTICES
+    pts = ", ".join(f"[{2 * math.cos(6.283 * k / n):.5f}, {2 * math.sin(6.283 * k / n):.5f}]"
+                    for k in range(n))
+    scen = write(folder / "s.yaml", "version: 1\nmap: room.png\ngoal: [35, 20]\nrobots:\n"
+                 f"  - {{name: blob, start: [5, 5, 0], shape: {{type: polygon, points: "
+                 f"[{pts}]}}}}\n")
+    from fluidplan.io.scenario import load_scenario
+
+    assert load_scenario(scen).problem.robots[0].shape.points.shape == (n, 2)
+
+
+def test_thousands_of_unreachable_starts_are_counted_not_listed(cli, room):
+    folder, _, _ = room
+    write(folder / "st.csv", "x,y\n" + "33,4\n" * 3000)
+    scen = write(folder / "s.yaml", "version: 1\nmap: room.png\ngoal: [35, 20]\n"
+                                    "starts: st.csv\n")
+    r = cli("check", scen)
+    assert r.code == 0
+    lines = r.err.strip().splitlines()
+    assert len(lines) == 21 and lines[0].startswith("fluidplan: warning: start 'start1'")
+    assert lines[-1] == ("fluidplan: warning: ... and 2980 more starts that cannot reach the "
+                         "goal (--json lists all)")
+
+
+WRONG_TYPES = [("solver: false\n", "solver", "must be a mapping"),
+               ("planner: 0\n", "planner", "must be a mapping"),
+               ("speed: []\n", "speed", "must be a mapping"),
+               ("occupancy: false\n", "occupancy", "must be a mapping"),
+               ("robot: 0\n", "robot", "must be a mapping"),
+               ("robots: 0\n", "robots", "must be a list of robots"),
+               ("robots: false\n", "robots", "must be a list of robots"),
+               ("robots: ''\n", "robots", "must be a list of robots"),
+               ("planner: {tighten: 0}\n", "planner.tighten", "must be true or false"),
+               ("planner: {tighten: 'yes'}\n", "planner.tighten", "must be true or false"),
+               ("occupancy: {negate: 2}\n", "occupancy.negate", "must be true or false"),
+               ("starts: false\n", "starts", "must be the path of a CSV file"),
+               ("map2: x\n", "map2", "unknown key")]
+
+
+@pytest.mark.parametrize("body,key,text", WRONG_TYPES)
+def test_wrong_yaml_types_are_errors_not_defaults(cli, room, body, key, text):
+    folder, _, _ = room
+    scen = write(folder / "s.yaml", "version: 1\nmap: room.png\ngoal: [35, 20]\n" + body)
+    one_line_error(cli("check", scen), 2, "s.yaml:4", key, text)
+
+
+@pytest.mark.parametrize("version", ["1.0", "true", "'1'", "1.5", "2", "1e0"])
+def test_only_the_integer_1_is_version_1(cli, room, version):
+    folder, _, _ = room
+    scen = write(folder / "s.yaml", f"version: {version}\nmap: room.png\ngoal: [35, 20]\n")
+    one_line_error(cli("check", scen), 2, "s.yaml:1", "version", "knows version 1")
+
+
+def test_null_sections_and_ros_style_negate_are_still_defaults(cli, room):
+    folder, _, _ = room
+    scen = write(folder / "s.yaml", "version: 1\nmap: room.png\ngoal: [35, 20]\nplanner: ~\n"
+                                    "robots: []\noccupancy: {negate: 0}\n")
+    assert cli("check", scen, "-q").code == 0

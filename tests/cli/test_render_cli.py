@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import io
 import json
+import stat
 import subprocess
 import sys
 
@@ -13,9 +15,18 @@ from PIL import Image
 from fluidplan import gallery
 from fluidplan.cli.main import main
 from tests.cli.failures import (
+    FifoReader,
+    assert_same,
     assert_untouched,
+    device,
+    endless,
+    fifo,
+    is_kind,
     one_line_error,
+    scenario_with_inputs,
     seed_outputs,
+    snapshot,
+    unix_socket,
     write,
 )
 
@@ -236,6 +247,11 @@ def test_output_never_overwrites_an_input(work, tmp_path, capsys):
     pot = tmp_path / "pot.npz"
     pot.write_bytes((work / "pot.npz").read_bytes())
     code, out, err = run_cli(["render", pot, "-o", pot], capsys)
+    assert code == 2 and "only PNG images are written" in err
+    assert pot.read_bytes() == (work / "pot.npz").read_bytes()
+    link = tmp_path / "pot.png"                 # the same file under a PNG name
+    link.symlink_to(pot)
+    code, out, err = run_cli(["render", pot, "-o", link], capsys)
     assert code == 2 and "overwrite an input" in err
     assert pot.read_bytes() == (work / "pot.npz").read_bytes()
 
@@ -334,3 +350,63 @@ def test_bad_paths_csv_for_render(cli, room, room_potential, text, where, msg):
     r = cli("render", room_potential, "--paths", folder / "p.csv", "-o", out / "overlay.png")
     one_line_error(r, 2, where, msg)
     assert_untouched(out, old)
+
+
+# -- issue 14 --------------------------------------------------------------------------------
+
+def test_render_never_overwrites_an_input_its_scenario_reaches(cli, room, room_potential):
+    folder, png, _ = room
+    f = scenario_with_inputs(folder, png)
+    (folder / "st.png").hardlink_to(f["starts"])
+    before = snapshot(f.values())
+    for output, what in ((f["map"], "the map"), (folder / "st.png", "the start list of")):
+        r = cli("render", room_potential, "-s", f["scenario"], "-o", output)
+        one_line_error(r, 2, output.name, "output would overwrite an input file", what)
+    r = cli("plan", "--reuse", room_potential, "--start", "3,3", "-o", folder / "o", "-q")
+    assert r.code == 0, r.err
+    (folder / "paths.png").symlink_to(folder / "o" / "paths.csv")
+    r = cli("render", room_potential, "--paths", folder / "o" / "paths.csv", "-o",
+            folder / "paths.png")
+    one_line_error(r, 2, "paths.png", "output would overwrite an input file")
+    assert_same(before)
+
+
+@pytest.mark.parametrize("name", ["x.jpg", "x.svg", "x.gif", "x", "x.png.bak"])
+def test_render_and_overlay_refuse_what_they_cannot_write(cli, room, room_potential, name):
+    """Only PNG is written: another extension is exit 2, not PNG bytes under its name."""
+    folder, _, _ = room
+    r = cli("render", room_potential, "-o", folder / name)
+    one_line_error(r, 2, "'-o' / '--output'", "only PNG images are written", name)
+    r = cli("plan", "--reuse", room_potential, "--start", "3,3", "-o", folder / "o",
+            "--overlay", folder / name)
+    one_line_error(r, 2, "--overlay", "only PNG images are written", name)
+    assert not (folder / name).exists() and not (folder / "o").exists()
+    for ok in ("X.PNG", "y.Png"):
+        assert cli("render", room_potential, "-o", folder / ok, "-q").code == 0
+
+
+def test_render_to_special_files(cli, room, room_potential):
+    folder, _, _ = room
+    null = device(folder / "null", 1, 3)
+    pipe = fifo(folder / "pipe")
+    (folder / "out.png").symlink_to("null")
+    for target in (null, folder / "out.png"):
+        assert cli("render", room_potential, "-o", target, "-q").code == 0
+    assert is_kind(null, stat.S_ISCHR) and is_kind(folder / "out.png", stat.S_ISLNK)
+    reader = FifoReader(pipe)
+    reader.start()
+    r = cli("render", room_potential, "-o", pipe, "--json")
+    reader.join()
+    assert r.code == 0, r.err
+    assert json.loads(r.out)["width"] == Image.open(io.BytesIO(reader.data)).width
+    sock = unix_socket(folder / "s.png")
+    one_line_error(cli("render", room_potential, "-o", sock), 2, "s.png", "socket")
+
+
+@pytest.mark.parametrize("kind", ["fifo", "zero", f"sparse:{(2 << 30) + 1}"])
+def test_endless_paths_files_are_refused_unread(cli, room, room_potential, kind):
+    folder, _, _ = room
+    path, text = endless(folder, kind, "paths.csv")
+    r = cli("render", room_potential, "--paths", path, "-o", folder / "o.png")
+    one_line_error(r, 2, "paths.csv", text)
+    assert not (folder / "o.png").exists()

@@ -7,12 +7,16 @@ import pytest
 from tests.cli.failures import (
     BAD_IMAGES,
     RUN_OUTPUTS,
+    assert_same,
     assert_untouched,
     bad_images,
+    endless,
     one_line_error,
     read_csv,
     scenario,
+    scenario_with_inputs,
     seed_outputs,
+    snapshot,
     write,
 )
 
@@ -225,3 +229,202 @@ def test_start_on_an_obstacle_in_a_scenario_is_an_error(cli, room):
     one_line_error(cli("run", scen, "-o", folder / "out"), 2, "s.yaml:6", "robots[1].start",
                    "obstacle")
     assert not (folder / "out").exists()
+
+
+# -- issue 14 --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("moved,output", [("map", "overlay.png"), ("starts", "paths.csv"),
+                                          ("starts", "summary.csv"), ("pgm", "overlay.png")])
+def test_run_never_overwrites_what_its_scenario_reads(cli, room, moved, output):
+    """The scenario's map, start list or ROS image lies in OUTDIR under an output's name."""
+    folder, png, _ = room
+    f = scenario_with_inputs(folder, png)
+    out = folder / "out"
+    out.mkdir()
+    target = out / output
+    f[moved].rename(target)
+    scen = f["ros_scenario"] if moved == "pgm" else f["scenario"]
+    if moved == "pgm":
+        write(f["ros"], f["ros"].read_text().replace("room.pgm", "out/overlay.png"))
+    else:
+        write(scen, scen.read_text().replace(f[moved].name, f"out/{output}"))
+    before = snapshot([target])
+    r = cli("run", scen, "-o", out)
+    one_line_error(r, 2, output, "output would overwrite an input file")
+    assert_same(before)
+    assert sorted(p.name for p in out.iterdir()) == [output]
+
+
+@pytest.mark.parametrize("what,kind", [("scenario", "fifo"), ("scenario", "zero"),
+                                       ("scenario", f"sparse:{(4 << 20) + 1}"),
+                                       ("map", "fifo"), ("map", "zero"),
+                                       ("starts", "fifo"), ("starts", "zero")])
+def test_endless_inputs_a_scenario_reaches_are_refused_unread(cli, room, what, kind):
+    folder, _, _ = room
+    name = {"scenario": "x.yaml", "map": "x.png", "starts": "x.csv"}[what]
+    path, text = endless(folder, kind, name)
+    scen = path if what == "scenario" else scenario(
+        folder, "goal: [35, 20]\nrobots: [{name: a, start: [3, 3]}]\n"
+        + ("starts: x.csv\n" if what == "starts" else "")).resolve()
+    if what == "map":
+        write(scen, scen.read_text().replace("map: room.png", "map: x.png"))
+    out = folder / "out"
+    old = seed_outputs(out)
+    for args in (("check", scen), ("run", scen, "-o", out)):
+        one_line_error(cli(*args), 2, name, text)
+    assert_untouched(out, old)
+
+
+BAD_NAMES = [
+    ("nul", "a\x00b", "U+0000"), ("cr", "a\rb", "U+000D"), ("lf", "a\nb", "U+000A"),
+    ("osc", "\x1b]0;pwned\x07", "U+001B"), ("csi-c1", "a\x9b31mb", "U+009B"),
+    ("del", "a\x7f", "U+007F"), ("tab", "a\tb", "U+0009"), ("rlo", "a\u202eb", "U+202E"),
+    ("line-sep", "a\u2028b", "U+2028"), ("bom", "\ufeffa", "U+FEFF"),
+    ("zero-width", "a\u200bb", "U+200B"), ("blank", "   ", "must not be empty"),
+    ("padded", " a", "white space"), ("long", "x" * 201, "at most 200 characters"),
+]
+
+
+@pytest.mark.parametrize("case,name,text", BAD_NAMES)
+def test_a_robot_name_with_control_characters_is_refused(cli, room, case, name, text):
+    """One rule for every name (fluidplan.io.names): here a scenario's robots[].name."""
+    import json
+
+    folder, _, _ = room
+    scen = scenario(folder, "goal: [35, 20]\nrobots:\n  - {name: ok, start: [3, 3]}\n"
+                    f"  - {{name: {json.dumps(name)}, start: [10, 25]}}\n")   # YAML escapes
+    out = folder / "out"
+    old = seed_outputs(out)
+    for args in (("check", scen), ("run", scen, "-o", out)):
+        one_line_error(cli(*args), 2, "s.yaml:6", "robots[1].name", text)
+    assert_untouched(out, old)
+
+
+def test_names_that_are_not_text_are_refused(cli, room):
+    folder, _, _ = room
+    for value in ("5", "[a]", "{a: 1}", "true"):
+        scen = scenario(folder, f"goal: [35, 20]\nrobots: [{{name: {value}, start: [3, 3]}}]\n")
+        one_line_error(cli("check", scen), 2, "robots[0].name", "must be text")
+
+
+FORMULAS = ["=HYPERLINK(\"http://x\")", "+1", "-x", "@SUM(A1)", "'quoted", "=cart"]
+
+
+def test_formula_names_are_neutralised_in_the_csvs_and_read_back(cli, room):
+    """OWASP: a cell beginning with = + - @ gets a leading quote (as does one beginning with
+    a quote, so reading back is exact); JSON and stderr keep the name as given, and render
+    reads paths.csv back to the names (a shaped robot keeps its footprint)."""
+    import json
+
+    import yaml
+
+    folder, _, _ = room
+    robots = [{"name": n, "start": [3 + 2 * i, 3]} for i, n in enumerate(FORMULAS[:-1])]
+    robots.append({"name": "=cart", "start": [4, 24, 0],
+                   "shape": {"type": "rectangle", "length": 2, "width": 1}})
+    robots.append({"name": "-far", "start": [33, 4]})           # unreachable: a warning
+    scen = write(folder / "s.yaml", yaml.safe_dump({"version": 1, "map": "room.png",
+                                                    "goal": [35, 20], "robots": robots}))
+    out = folder / "out"
+    r = cli("run", scen, "-o", out)
+    assert r.code == 3, r.err
+    assert "warning: -far: unreachable" in r.err
+    r = cli("plan", "--reuse", out / "potential.npz", "-s", scen, "-o", folder / "again",
+            "--json")
+    assert r.code == 3, r.err
+    assert {p["path_id"] for p in json.loads(r.out)["paths"]} == set(FORMULAS) | {"-far"}
+    for f in ("summary.csv", "paths.csv"):
+        ids = {row["path_id"] for row in read_csv(out / f)}
+        assert all(i.startswith("'") for i in ids), (f, ids)
+        assert {i[1:] for i in ids} >= set(FORMULAS)
+    r = cli("render", out / "potential.npz", "-s", scen, "--paths", out / "paths.csv", "-o",
+            folder / "r.png", "--layers", "map,paths,robots", "--json")
+    assert r.code == 0, r.err
+    assert json.loads(r.out)["footprints"] > 0 and json.loads(r.out)["paths"] == len(FORMULAS)
+
+
+@pytest.mark.parametrize("failure,code", [("bug", 1), ("interrupt", 130), ("hangup", 129),
+                                          ("bad-input", 2)])
+def test_a_failed_run_leaves_no_folder_it_created(cli, room, monkeypatch, failure, code):
+    """OUTDIR (and every folder above it that the run made) goes again when the run fails
+    after creating it; folders that were there before stay."""
+    import signal
+
+    import fluidplan.overlay as overlay
+    from fluidplan.cli.main import Terminated
+    from fluidplan.errors import InputError
+
+    folder, _, _ = room
+    scen = scenario(folder, "goal: [35, 20]\nrobots: [{name: a, start: [3, 3]}]\n")
+    raised = {"bug": ZeroDivisionError("a bug"), "interrupt": KeyboardInterrupt(),
+              "hangup": Terminated(signal.SIGHUP),
+              "bad-input": InputError("late refusal", path="x")}[failure]
+
+    def fail(*a, **k):
+        raise raised
+
+    monkeypatch.setattr(overlay, "render_overlay", fail)
+    (folder / "kept").mkdir()
+    for out in (folder / "new" / "deeper" / "out", folder / "kept" / "out"):
+        r = cli("run", scen, "-o", out)
+        assert r.code == code, r.err
+    assert sorted(p.name for p in folder.iterdir() if p.is_dir()) == ["kept"]
+    assert list((folder / "kept").iterdir()) == []
+
+
+@pytest.mark.parametrize("body,key,text", [
+    ("speed: {min: 1.0e-300}\n", "speed.min", "between 1e-06 and 1e+06"),
+    ("speed: {max: 1.0e+15}\n", "speed.max", "between 1e-06 and 1e+06"),
+    ("speed: {alpha: 1.0e-7}\n", "speed.alpha", "between 1e-06 and 1e+06"),
+    ("speed: {max: 2.0e+6, min: 1.0}\n", "speed.max", "between 1e-06 and 1e+06"),
+    ("speed: {accel: 1.0e-300}\n", "speed.accel", "between 1e-06 and 1e+06"),
+    ("sinks: [{at: [35, 20], rate: 1.0e-300}]\n", "sinks[0].rate", "between 1e-06 and 1e+06"),
+    ("sinks: [{at: [35, 20], rate: 1.0e+12}]\n", "sinks[0].rate", "between 1e-06 and 1e+06"),
+    ("goal: [35, 20]\nsource_model: point\nsources: [{at: [3, 3], rate: 1.0e-7}]\n",
+     "sources[0].rate", "between 1e-06 and 1e+06"),
+])
+def test_values_the_outputs_cannot_write_are_refused(cli, room, body, key, text):
+    """Speeds of 1e-300 gave times of 300 digits, 1e15 speeds nan in paths.csv, rates of
+    1e-300 a potential whose gradients underflow: refused where they are read."""
+    folder, _, _ = room
+    if not body.startswith(("goal", "sinks")):
+        body = "goal: [35, 20]\n" + body
+    scen = scenario(folder, body + "robots: [{name: a, start: [3, 3]}]\n")
+    out = folder / "out"
+    old = seed_outputs(out)
+    for args in (("check", scen), ("run", scen, "-o", out)):
+        one_line_error(cli(*args), 2, "s.yaml", key, text)
+    assert_untouched(out, old)
+
+
+def test_values_at_the_bounds_are_written_as_plain_decimals(cli, room):
+    folder, _, _ = room
+    scen = scenario(folder, "sinks: [{at: [35, 20], rate: 1.0e-6}]\n"
+                    "speed: {min: 1.0e-6, alpha: 1.0e-6, max: 1.0e+6}\n"
+                    "robots: [{name: a, start: [3, 3]}]\n")
+    assert cli("run", scen, "-o", folder / "out", "-q").code == 0
+    for f in ("paths.csv", "summary.csv"):
+        text = (folder / "out" / f).read_text()
+        assert "nan" not in text and "e+" not in text and "e-" not in text
+        assert max(len(v) for line in text.splitlines() for v in line.split(",")) < 30
+
+
+@pytest.mark.parametrize("body,column,cause", [
+    # a world frame whose coordinates paths.csv cannot write with the decimals it needs
+    ("frame: world\nresolution: 0.5\norigin: [1.0e+14, 0, 0]\ngoal: [100000000000017.75, 4.75]\n"
+     "robots: [{name: a, start: [100000000000001.75, 13.25]}]\n", "x",
+     "the map's origin and resolution"),
+    # metres per cell and speeds that make the travel time too long to write
+    ("frame: world\nresolution: 10000\ngoal: [355000, 95000]\n"
+     "speed: {min: 1.0e-6, alpha: 1.0e-6, max: 1.0e-6}\n"
+     "robots: [{name: a, start: [35000, 265000]}]\n", "time", "the speeds"),
+])
+def test_outputs_that_validated_inputs_cannot_fill_are_refused_not_written(cli, room, body,
+                                                                           column, cause):
+    folder, _, _ = room
+    scen = scenario(folder, body)
+    out = folder / "out"
+    old = seed_outputs(out)
+    r = cli("run", scen, "-o", out)
+    one_line_error(r, 2, "paths.csv", f"column {column!r} would hold", "cannot write", cause)
+    assert_untouched(out, old)

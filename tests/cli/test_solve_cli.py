@@ -6,6 +6,7 @@ import json
 import os
 import re
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -19,11 +20,21 @@ from fluidplan.io.potential_npz import load_solution
 from tests.cli.failures import (
     BAD_IMAGES,
     FLUIDPLAN,
+    FifoReader,
+    assert_same,
     assert_untouched,
     bad_images,
+    device,
+    endless,
+    fifo,
+    is_kind,
+    no_temporaries,
     one_line_error,
     scenario,
+    scenario_with_inputs,
     seed_outputs,
+    snapshot,
+    unix_socket,
     write,
 )
 from tests.conftest import save_map
@@ -327,3 +338,353 @@ def test_interrupted_2048_solve(maze2048, tmp_path, sig, code, text):
     assert err.count("\n") == 1 and text in err and "Traceback" not in err, err
     assert stdout == b""
     assert_untouched(out, old)
+
+
+# -- issue 14: inputs reached indirectly, special files, endless inputs --------------------------
+
+def _indirect_cases(f: dict[str, Path], folder: Path) -> dict[str, tuple[tuple, str, str]]:
+    """solve arguments whose -o is an input solve reads, though the command line does not
+    name it: (args, the file named in the message, what the message says it is)."""
+    (folder / "hard.npz").hardlink_to(f["pgm"])
+    (folder / "link.npz").symlink_to(f["starts"].name)
+    return {
+        "ros-image": ((f["ros"], "--goal", "17.75,4.75", "-o", f["pgm"]), "room.pgm",
+                      "the map image of"),
+        "scenario-starts": (("-s", f["scenario"], "-o", f["starts"]), "st.csv",
+                            "the start list of"),
+        "scenario-map": (("-s", f["scenario"], "-o", f["map"]), "room.png", "the map"),
+        "scenario-ros-image": (("-s", f["ros_scenario"], "-o", f["pgm"]), "room.pgm",
+                               "the map image of"),
+        "scenario-ros-yaml": (("-s", f["ros_scenario"], "-o", f["ros"]), "ros.yaml", "the map"),
+        "hard-link-of-image": ((f["ros"], "--goal", "17.75,4.75", "-o", folder / "hard.npz"),
+                               "hard.npz", "the map image of"),
+        "symlink-to-starts": (("-s", f["scenario"], "-o", folder / "link.npz"), "link.npz",
+                              "the start list of"),
+        "dotted-path": (("-s", f["scenario"], "-o", folder / "x" / ".." / "st.csv"), "st.csv",
+                        "the start list of"),
+        "map-and-scenario": ((f["map"], "-s", f["scenario"], "-o", f["map"]), "room.png",
+                             "the map"),
+    }
+
+
+INDIRECT_SOLVE = ("ros-image", "scenario-starts", "scenario-map", "scenario-ros-image",
+                  "scenario-ros-yaml", "hard-link-of-image", "symlink-to-starts", "dotted-path",
+                  "map-and-scenario")
+
+
+@pytest.mark.parametrize("case", INDIRECT_SOLVE)
+def test_solve_never_overwrites_an_input_reached_indirectly(cli, room, case):
+    folder, png, _ = room
+    f = scenario_with_inputs(folder, png)
+    args, named, what = _indirect_cases(f, folder)[case]
+    before = snapshot(f.values())
+    (folder / "x").mkdir()
+    r = cli("solve", *args)
+    one_line_error(r, 2, named, "output would overwrite an input file", what)
+    assert_same(before)
+    no_temporaries(folder)
+
+
+def test_special_files_as_the_potential_are_written_through_or_refused(cli, room):
+    """-o a null device, a FIFO (with a reader), a link to either: written through, the
+    node left as it was; a socket, a block device, another character device: refused."""
+    folder, png, _ = room
+    null = device(folder / "null", 1, 3)
+    full = device(folder / "full", 1, 7)
+    other = device(folder / "local", 240, 0)
+    block = device(folder / "disk", 240, 0, block=True)
+    sock = unix_socket(folder / "sock")
+    (folder / "to-null.npz").symlink_to("null")
+    goal = ("--goal", "35,20", "-q")
+    for target in (null, folder / "to-null.npz"):
+        r = cli("solve", png, *goal, "-o", target)
+        assert r.code == 0, r.err
+        assert is_kind(null, stat.S_ISCHR) and is_kind(folder / "to-null.npz", stat.S_ISLNK)
+    pipe = fifo(folder / "pipe")
+    reader = FifoReader(pipe)
+    reader.start()
+    r = cli("solve", png, *goal, "-o", pipe)
+    reader.join()
+    assert r.code == 0, r.err
+    assert is_kind(pipe, stat.S_ISFIFO)
+    assert load_solution(_save_bytes(folder / "got.npz", reader.data))[0].grid.shape == (30, 40)
+    one_line_error(cli("solve", png, *goal, "-o", full), 2, "full", "No space left")
+    assert is_kind(full, stat.S_ISCHR)
+    for target, text in ((other, "character device"), (block, "block device"),
+                         (sock, "socket")):
+        one_line_error(cli("solve", png, *goal, "-o", target), 2, target.name, text)
+    assert is_kind(other, stat.S_ISCHR) and is_kind(block, stat.S_ISBLK)
+    assert is_kind(sock, stat.S_ISSOCK)
+    no_temporaries(folder)
+
+
+def _save_bytes(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
+def test_a_symlink_as_output_keeps_the_link_and_replaces_its_file(cli, room):
+    folder, png, _ = room
+    (folder / "real.npz").write_bytes(b"old")
+    (folder / "link.npz").symlink_to("real.npz")
+    (folder / "dangling.npz").symlink_to("new" + os.sep + "made.npz")
+    for link in ("link.npz", "dangling.npz"):
+        r = cli("solve", png, "--goal", "35,20", "-q", "-o", folder / link)
+        assert r.code == 0, r.err
+        assert is_kind(folder / link, stat.S_ISLNK)
+    assert load_solution(folder / "real.npz")[0].grid.shape == (30, 40)
+    assert load_solution(folder / "new" / "made.npz")[0].grid.shape == (30, 40)
+
+
+@pytest.mark.parametrize("what,kind", [
+    ("image", "fifo"), ("image", "zero"), ("movingai", "fifo"), ("movingai", "zero"),
+    ("ros", "fifo"), ("ros", "zero"), ("ros", f"sparse:{(1 << 20) + 1}"),
+    ("ros-image", "fifo"), ("ros-image", "zero"), ("ros-image", f"sparse:{(4 << 30) + 1}")])
+def test_endless_maps_are_refused_unread(cli, room, what, kind):
+    """A map (image, MovingAI, ROS YAML, or the image a ROS YAML names) that is a FIFO, a
+    device or larger than its cap: exit 2 naming it; nothing blocks, nothing is written."""
+    folder, _, _ = room
+    name = {"image": "m.png", "movingai": "m.map", "ros": "m.yaml", "ros-image": "m.pgm"}[what]
+    path, text = endless(folder, kind, name)
+    arg = path
+    if what == "ros-image":
+        arg = write(folder / "r.yaml", "image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n")
+    out = folder / "out"
+    old = seed_outputs(out, ["potential.npz"])
+    r = cli("solve", arg, "--goal", "1,1", "-o", out / "potential.npz")
+    one_line_error(r, 2, name, text)
+    assert_untouched(out, old)
+
+
+def _limited(limit_bytes: int):
+    def set_limit():
+        import resource
+
+        resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, resource.RLIM_INFINITY))
+    return set_limit
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="RLIMIT_AS as Linux has it")
+@pytest.mark.parametrize("limit,solver,text", [
+    (200 * 2**20, "auto", "the address-space limit (ulimit -v) is 200 MiB; fluidplan needs at "
+                          "least 512 MiB"),
+    (2**30, "direct", "but the limit is"),
+])
+def test_an_address_space_limit_is_a_clean_refusal(tmp_path, limit, solver, text):
+    """Under ``ulimit -v`` a solve is refused by the guard (which sees the limit, and that
+    the sparse LU maps far more than it touches), never a crash: OpenBLAS loops or exits in
+    its loader under a tiny limit, SuperLU segfaults past one."""
+    from fluidplan.gallery import maze
+
+    free = maze(512, 512, corridor=3)
+    save_map(tmp_path / "m.png", free)
+    rows, cols = np.nonzero(free)
+    out = tmp_path / "out"
+    proc = subprocess.run([str(FLUIDPLAN), "solve", str(tmp_path / "m.png"), "--goal",
+                           f"{cols[0]},{rows[0]}", "--solver", solver, "-o",
+                           str(out / "p.npz")], capture_output=True, text=True,
+                          preexec_fn=_limited(limit))
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and text in proc.stderr, proc.stderr
+    if solver == "direct":
+        assert "address-space limit (ulimit -v)" in proc.stderr
+    assert not out.exists()
+
+
+def test_a_failed_solve_leaves_no_folder_it_created(cli, room, monkeypatch):
+    import fluidplan.io.potential_npz as store
+
+    folder, png, _ = room
+
+    def half_write(fh, **arrays):
+        fh.write(b"PK\x03\x04 half a zip")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(store.np, "savez", half_write)
+    r = cli("solve", png, "--goal", "35,20", "-o", folder / "a" / "b" / "p.npz")
+    one_line_error(r, 2, "p.npz", "No space left on device")
+    assert not (folder / "a").exists()
+
+
+@pytest.mark.parametrize("size", ["inf", "nan", "nanG", "1e400G", "-1G", "0", "0G", "1e-9",
+                                  "\uff11G", "\u0664G", "4_0G", "G", "", "1e31", "2P", "4GiBB",
+                                  "0x10G", "5iB"])
+def test_max_memory_values_that_are_not_sizes(cli, room, size):
+    folder, png, _ = room
+    r = cli("solve", png, "--goal", "35,20", "-o", folder / "p.npz", "--max-memory", size)
+    one_line_error(r, 2, "--max-memory", "is not a size")
+    assert not (folder / "p.npz").exists()
+
+
+@pytest.mark.parametrize("size", ["4G", "4GiB", "500m", "1.5G", "1e3M", "4 G", "3T"])
+def test_max_memory_values_that_are(cli, room, size):
+    folder, png, _ = room
+    assert cli("solve", png, "--goal", "35,20", "-o", folder / "p.npz", "--max-memory", size,
+               "-q").code == 0
+
+
+def test_names_longer_than_the_file_system_allows(cli, room, room_potential):
+    """A component over 255 bytes, or a path over PATH_MAX: exit 2 naming it, as input or
+    output, never an OSError escaping as a bug.  An output name close to 255 bytes still
+    gets its temporary (whose name repeats only a part of it)."""
+    folder, png, _ = room
+    long = "n" * 300
+    for args in (("solve", png, "--goal", "35,20", "-o", folder / f"{long}.npz"),
+                 ("solve", folder / f"{long}.png", "--goal", "35,20", "-o", folder / "p.npz"),
+                 ("plan", "--reuse", folder / f"{long}.npz", "--start", "3,3", "-o",
+                  folder / "o"),
+                 ("plan", "--reuse", room_potential, "--starts", folder / f"{long}.csv", "-o",
+                  folder / "o"),
+                 ("check", folder / ("d/" * 3000 + "s.yaml"))):
+        one_line_error(cli(*args), 2, "File name too long")
+    scen = scenario(folder, f"goal: [35, 20]\nrobots: [{{name: a, start: [3, 3]}}]\n"
+                            f"starts: {long}.csv\n")
+    one_line_error(cli("check", scen), 2, "File name too long")
+    edge = "e" * 250 + ".npz"
+    assert cli("solve", png, "--goal", "35,20", "-o", folder / edge, "-q").code == 0
+    assert (folder / edge).exists()
+
+
+@pytest.mark.parametrize("key", ["map", "starts"])
+def test_a_nul_in_a_scenario_path(cli, room, key):
+    folder, _, _ = room
+    body = 'map: "room\\0.png"\n' if key == "map" else 'starts: "st\\0.csv"\n'
+    scen = write(folder / "s.yaml", "version: 1\n" + ("map: room.png\n" if key == "starts"
+                                                      else "") + body + "goal: [35, 20]\n")
+    one_line_error(cli("check", scen), 2, "s.yaml:2" if key == "map" else "s.yaml:3",
+                   f"{key}: a file name must not hold control characters (U+0000)")
+
+
+def test_results_to_a_full_stdout_write_nothing(room, tmp_path):
+    """stdout on a full device: exit 2, one line, and the potential is not written (the
+    summary goes out before the file is committed).  A reader that goes away early (a pipe
+    into head) is not an error: the file is written."""
+    folder, png, _ = room
+    full = device(folder / "full", 1, 7)
+    out = folder / "p.npz"
+    with open(full, "wb") as stdout:
+        proc = subprocess.run([str(FLUIDPLAN), "solve", str(png), "--goal", "35,20", "-o",
+                               str(out)], stdout=stdout, stderr=subprocess.PIPE, text=True)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "cannot write the results to standard output: No space left" in proc.stderr
+    assert not out.exists() and list(folder.glob(".*.tmp")) == []
+    with open(full, "wb") as stdout:
+        proc = subprocess.run([str(FLUIDPLAN), "solve", str(png), "--goal", "35,20", "-o",
+                               str(out), "--json"], stdout=stdout, stderr=subprocess.PIPE)
+    assert proc.returncode == 2 and not out.exists()
+    proc = subprocess.Popen([str(FLUIDPLAN), "solve", str(png), "--goal", "35,20", "-o",
+                             str(out), "--json"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.close()                          # the reader is gone before a byte is read
+    assert proc.wait() == 0 and proc.stderr.read() == b""
+    assert load_solution(out)[0].grid.shape == (30, 40)
+
+
+@pytest.mark.parametrize("message,code,text", [
+    ("libfoo.so: failed to map segment from shared object", 2, "not enough memory"),
+    ("libfoo.so: cannot allocate memory", 2, "raise the address-space limit"),
+    ("No module named 'scipy'", 1, "is fluidplan installed?"),
+])
+def test_an_import_that_fails_under_memory_pressure_is_not_a_bug(cli, monkeypatch, message,
+                                                                 code, text):
+    import importlib
+
+    real = importlib.import_module
+
+    def failing(name, *a, **k):
+        if name.endswith(".solve"):
+            raise ImportError(message, name="scipy.sparse")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(importlib, "import_module", failing)
+    r = cli("solve", "x.png", "--goal", "1,1")
+    assert r.code == code and text in r.err and "Traceback" not in r.err, r.err
+    assert r.err.count("\n") == 1
+
+
+def test_an_os_error_from_the_file_system_is_exit_2_naming_the_file(cli, room, monkeypatch):
+    import errno
+
+    import fluidplan.io.maps as maps
+
+    def broken(*a, **k):
+        raise OSError(errno.EIO, "Input/output error", "/mnt/flaky/room.png")
+
+    folder, png, _ = room
+    monkeypatch.setattr(maps, "_load_image", broken)
+    r = cli("solve", png, "--goal", "35,20", "-o", folder / "p.npz")
+    one_line_error(r, 2, "/mnt/flaky/room.png: Input/output error")
+
+
+def test_a_tolerance_below_the_float64_floor_is_met_as_far_as_it_can_be_and_said(cli, room):
+    """--tol 1e-300: the solve stops at the rounding floor (exit 0: SPEC's exit 4 is for a
+    solve no solver of the chain brought to the tolerance *or* the floor) and says so."""
+    folder, png, _ = room
+    r = cli("solve", png, "--goal", "35,20", "--tol", "1e-300", "-o", folder / "p.npz")
+    assert r.code == 0, r.err
+    warning = r.err.strip()
+    assert r.err.count("\n") == 1 and warning.startswith("fluidplan: warning: the potential:")
+    assert "float64 rounding floor" in warning and "requested tolerance 1.0e-300" in warning
+    r = cli("solve", png, "--goal", "35,20", "--tol", "1e-300", "-o", folder / "p.npz",
+            "--json")
+    assert r.code == 0 and json.loads(r.out)["warnings"] == [warning.split("warning: ")[1]]
+    r = cli("solve", png, "--goal", "35,20", "--tol", "1e-300", "-o", folder / "p.npz", "-q")
+    assert r.code == 0 and r.err == ""
+    r = cli("solve", png, "--goal", "35,20", "-o", folder / "p.npz")
+    assert r.code == 0 and r.err == ""                 # a request met: nothing to say
+
+
+def test_a_fallback_solver_is_said(cli, room, monkeypatch):
+    """--solver sor that misses falls back to multigrid: exit 0, and stderr says which
+    solver was asked, how far it got, and which one reached the tolerance."""
+    import fluidplan.core.solvers.dispatch as dispatch
+    from fluidplan.core.solvers.interface import SolveResult
+
+    def sor_that_misses(graph, f, options, *, callback=None):
+        return SolveResult(x=np.zeros_like(f), iterations=7)
+
+    monkeypatch.setitem(dispatch.SOLVERS, "sor", sor_that_misses)
+    folder, png, _ = room
+    r = cli("solve", png, "--goal", "35,20", "--solver", "sor", "-o", folder / "p.npz")
+    assert r.code == 0, r.err
+    assert r.err.count("\n") == 1
+    assert "solver 'sor' missed the tolerance (relative residual 1.0e+00 after 7 " \
+           "iterations); the fallback 'multigrid' reached it" in r.err
+    scen = scenario(folder, "goal: [35, 20]\nsolver: {method: sor}\n"
+                            "robots: [{name: a, start: [3, 3]}]\n")
+    r = cli("run", scen, "-o", folder / "out")
+    assert r.code == 0 and "the fallback 'multigrid' reached it" in r.err, r.err
+
+
+def _frames_and_exif(folder: Path, png: Path) -> dict[str, tuple[Path, str]]:
+    from PIL import Image
+
+    room = Image.open(png).convert("L")
+    cases = {}
+    for orientation in (3, 6, 8, 2):
+        exif = Image.Exif()
+        exif[0x0112] = orientation
+        path = folder / f"o{orientation}.png"
+        room.save(path, exif=exif)
+        cases[f"exif-{orientation}"] = (path, f"EXIF orientation {orientation}")
+    upright = Image.Exif()
+    upright[0x0112] = 1
+    room.save(folder / "o1.png", exif=upright)
+    for fmt in ("gif", "tiff", "png"):
+        path = folder / f"anim.{fmt}"
+        room.save(path, save_all=True, append_images=[room.rotate(180)])
+        cases[f"frames-{fmt}"] = (path, "holds 2 frames")
+    return cases
+
+
+@pytest.mark.parametrize("case", ["exif-3", "exif-6", "exif-8", "exif-2", "frames-gif",
+                                  "frames-tiff", "frames-png"])
+def test_images_a_viewer_and_map_server_read_differently_are_refused(cli, room, case):
+    folder, png, _ = room
+    path, text = _frames_and_exif(folder, png)[case]
+    r = cli("solve", path, "--goal", "35,20", "-o", folder / "p.npz")
+    one_line_error(r, 2, path.name, text)
+    assert not (folder / "p.npz").exists()
+    assert cli("solve", folder / "o1.png", "--goal", "35,20", "-o", folder / "p.npz",
+               "-q").code == 0                      # orientation 1 is upright: read

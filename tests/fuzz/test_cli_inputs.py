@@ -550,3 +550,186 @@ def _render(cli, workdir, data, extra):
     assert_clean_exit(r, (0, 2))
     if r.code == 2:
         assert not (d / "o.png").exists()
+
+
+# -- issue 14: files a scenario reaches, and special files as outputs --------------------------
+
+def _hostile_file(d: Path, kind: str, name: str) -> str:
+    """Make ``d / name`` of ``kind`` (or leave it absent); returns the text a YAML names it
+    by.  Devices are made only under the test's folder, with majors that cannot write."""
+    import os
+    import stat
+
+    p = d / name
+    if kind == "good-map":
+        Image.fromarray(np.where(room(), 255, 0).astype(np.uint8), "L").save(p, format="PNG")
+    elif kind == "good-csv":
+        p.write_text("x,y\n5,5\n")
+    elif kind == "fifo":
+        os.mkfifo(p)
+    elif kind == "zero-device":
+        try:
+            os.mknod(p, stat.S_IFCHR | 0o666, os.makedev(1, 5))
+        except OSError:
+            os.mkfifo(p)
+    elif kind == "directory":
+        p.mkdir()
+    elif kind == "dangling-link":
+        p.symlink_to(d / "nowhere" / "at-all")
+    elif kind == "link-loop":
+        p.symlink_to(p)
+    elif kind == "empty":
+        p.write_bytes(b"")
+    elif kind == "binary":
+        p.write_bytes(bytes(range(256)) * 8)
+    elif kind == "the-scenario":
+        return "s.yaml"
+    elif kind == "too-long":
+        return "x" * 300
+    elif kind == "nul":
+        return "a\\0b"
+    elif kind == "newline":
+        return "a\\nb"
+    return name
+
+
+REACHED_KINDS = ["good-map", "good-csv", "fifo", "zero-device", "directory", "dangling-link",
+                 "link-loop", "empty", "binary", "the-scenario", "too-long", "nul", "newline",
+                 "absent"]
+
+
+def _snapshot(d: Path) -> dict:
+    import os
+
+    out = {}
+    for p in d.rglob("*"):
+        st = os.lstat(p)
+        data = p.read_bytes() if p.is_file() and not p.is_symlink() else None
+        out[p] = (st.st_mode, data)
+    return out
+
+
+def _reached(cli, workdir, map_kind, starts_kind, image_kind, command):
+    d = workdir()
+    ros = image_kind != "none"
+    map_name = _hostile_file(d, map_kind if not ros else "good-map", "m.png")
+    if ros:
+        image = _hostile_file(d, image_kind, "img.pgm")
+        (d / "r.yaml").write_text(f'image: "{image}"\nresolution: 1.0\norigin: [0, 0, 0]\n')
+        map_name = "r.yaml"
+    starts = _hostile_file(d, starts_kind, "st.csv")
+    (d / "s.yaml").write_text(f'version: 1\nmap: "{map_name}"\ngoal: [17, 12]\n'
+                              f'starts: "{starts}"\nrobots: [{{name: a, start: [3, 3]}}]\n')
+    before = _snapshot(d)
+    if command == "plan":
+        r = cli("plan", "--reuse", workdir.root / "pot.npz", "-s", d / "s.yaml", "-o",
+                d / "out", "-q")
+    elif command == "run":
+        r = cli("run", d / "s.yaml", "-o", d / "out", "-q")
+    else:
+        r = cli(command, d / "s.yaml")
+    assert_clean_exit(r)
+    after = _snapshot(d)
+    assert {p: v for p, v in after.items() if p in before} == before   # no input changed
+    if r.code == 2:
+        assert not (d / "out").exists()
+
+
+(test_fuzz_files_a_scenario_reaches, test_fuzz_files_a_scenario_reaches_long) = both(
+    st.sampled_from(REACHED_KINDS), st.sampled_from(REACHED_KINDS),
+    st.sampled_from(["none"] * 3 + REACHED_KINDS), st.sampled_from(["check", "run", "plan"])
+)(_reached)
+
+
+OUTPUT_KINDS = ["fresh", "nested", "existing", "null-device", "fifo", "socket", "directory",
+                "link-to-null", "link-to-input", "hard-link-to-input", "local-device",
+                "block-device", "dangling-link", "input-itself", "long-name"]
+
+
+def _output_target(d: Path, kind: str, suffix: str):
+    """An output path of ``kind``; returns (path, a FIFO reader thread to join or None)."""
+    import os
+    import socket
+    import stat
+
+    from tests.cli.failures import FifoReader
+
+    p = d / f"target{suffix}"
+    devices = {"null-device": (stat.S_IFCHR, 1, 3), "local-device": (stat.S_IFCHR, 240, 0),
+               "block-device": (stat.S_IFBLK, 240, 0)}
+    reader = None
+    if kind == "nested":
+        p = d / "a" / "b" / f"target{suffix}"
+    elif kind == "existing":
+        p.write_bytes(b"old")
+    elif kind in devices:
+        mode, major, minor = devices[kind]
+        try:
+            os.mknod(p, mode | 0o666, os.makedev(major, minor))
+        except OSError:
+            pytest.skip("no device nodes here")
+    elif kind == "fifo":
+        os.mkfifo(p)
+        reader = FifoReader(p)
+        reader.start()
+    elif kind == "socket":
+        s = socket.socket(socket.AF_UNIX)
+        s.bind(str(p))
+        s.close()
+    elif kind == "directory":
+        p.mkdir()
+    elif kind == "link-to-null":
+        try:
+            os.mknod(d / "null", stat.S_IFCHR | 0o666, os.makedev(1, 3))
+        except OSError:
+            pytest.skip("no device nodes here")
+        p.symlink_to("null")
+    elif kind == "link-to-input":
+        p.symlink_to("room.png")
+    elif kind == "hard-link-to-input":
+        os.link(d / "room.png", p)
+    elif kind == "dangling-link":
+        p.symlink_to("made" + os.sep + "here" + suffix)
+    elif kind == "input-itself":
+        p = d / "room.png"
+    elif kind == "long-name":
+        p = d / ("y" * 260 + suffix)
+    return p, reader
+
+
+def _special_outputs(cli, workdir, kind, command):
+    d = workdir()
+    save_map(d / "room.png", room())
+    (d / "s.yaml").write_text("version: 1\nmap: room.png\ngoal: [17, 12]\n"
+                              "robots: [{name: a, start: [3, 3]}]\n")
+    suffix = ".npz" if command == "solve" else ".png"
+    target, reader = _output_target(d, kind, suffix)
+    before = _snapshot(d)
+    pot = workdir.root / "pot.npz"
+    args = {"solve": ("solve", d / "room.png", "--goal", "17,12", "-o", target),
+            "plan": ("plan", "--reuse", pot, "-s", d / "s.yaml", "-o", d / "out",
+                     "--overlay", target),
+            "render": ("render", pot, "-s", d / "s.yaml", "-o", target),
+            "run": ("run", d / "s.yaml", "-o", target)}[command]      # OUTDIR itself
+    r = cli(*args, "-q")
+    if reader is not None:
+        import os
+
+        try:                                     # nothing was written: free the reader
+            os.close(os.open(target, os.O_WRONLY | os.O_NONBLOCK))
+        except OSError:
+            pass                                 # it has read everything and is gone
+        reader.join()
+    assert_clean_exit(r, (0, 2))
+    after = _snapshot(d)
+    for p, (mode, data) in before.items():      # inputs and special files as they were
+        if p.name in ("room.png", "s.yaml", "null") or not (mode & 0o100000):
+            assert after[p][0] == mode, p
+            if p.name in ("room.png", "s.yaml"):
+                assert after[p][1] == data, p
+    assert not [p for p in d.rglob(".*.tmp")]
+
+
+(test_fuzz_special_files_as_outputs, test_fuzz_special_files_as_outputs_long) = both(
+    st.sampled_from(OUTPUT_KINDS), st.sampled_from(["solve", "plan", "render", "run"])
+)(_special_outputs)

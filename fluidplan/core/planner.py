@@ -18,7 +18,7 @@ from scipy import ndimage
 from ..errors import InputError
 from .clearance import ClearanceMap
 from .grid import cells_of, wrap_degrees
-from .path import PlannedPath, Status, failed_path
+from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.certificate import DiscCertificate
@@ -33,6 +33,7 @@ from .tracing import (
     Keep,
     centre,
     disc_moves,
+    quantise_paths,
     resample,
     resample_poses,
     route_costs,
@@ -228,12 +229,32 @@ class Planner:
             if opts.tighten and opts.spacing:
                 xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
             done.append(j)
+        done = self._as_written(robots, xs, ys, done, out)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
                                        [ys[j] for j in done], [fb[j] for j in done], per_start,
                                        radius)
         for j, p in zip(done, finished, strict=True):
             out[j] = p
         return out  # type: ignore[return-value]
+
+    def _as_written(self, robots, xs, ys, done, out) -> list[int]:
+        """Round the reached paths ``done`` to paths.csv's precision, valid on the map as
+        rounded (:func:`quantise_paths`); one no repair saves is ``stuck`` in ``out``, not
+        written.  The map's own walls, not the potential's: a disc's potential lives on its
+        configuration space, whose cells a path keeping the radius exactly may cross (the
+        radius itself is kept through rounding by the tightening margin)."""
+        qx, qy, good = quantise_paths(self.clearance_map.obstacles, [xs[j] for j in done],
+                                      [ys[j] for j in done])
+        kept = []
+        for j, a, b, ok in zip(done, qx, qy, good, strict=True):
+            xs[j], ys[j] = a, b
+            if ok:
+                kept.append(j)
+            else:
+                out[j] = failed_path(robots[j], Status.STUCK, self.options.method,
+                                     f"the path touches a wall once rounded to the "
+                                     f"{POSE_DECIMALS} decimals paths.csv writes", a, b)
+        return kept
 
     def _profile_paths(self, field: DescentField, rbs: list[Robot], xs, ys, fallbacks,
                        seconds: float, radius: float = 0.0) -> list[PlannedPath]:

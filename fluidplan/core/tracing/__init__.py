@@ -7,9 +7,11 @@
 ``walk``        cell-to-cell walks of many starts at once
 ``streamline``  the continuous flow ``-∇φ``, with SFM fallback
 ``tighten``     pulling paths taut inside their corridor, pose spacing
+``quantise``    point paths rounded to paths.csv's precision, and valid as rounded
 """
 
 from .field import DescentField
+from .quantise import quantise_paths
 from .route import disc_moves, route_costs, route_successor
 from .streamline import walk_streamlines
 from .tighten import MARGIN, Keep, centre, resample, resample_poses, tighten
@@ -17,5 +19,4 @@ from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
            "tighten", "resample", "resample_poses", "route_costs", "route_successor", "Keep",
-           "centre", "MARGIN",
-           "disc_moves"]
+           "centre", "MARGIN", "disc_moves", "quantise_paths"]

@@ -21,8 +21,9 @@ Problems (seeded)
     Per map, everything is drawn in the largest 4-connected free region:
     a goal at a cell centre with exact clearance >= 0.6 m (every robot fits
     there with 0.1 m to spare); point starts at cell centres with clearance
-    >= 0.3 m (so each is admissible at every clearance the tables compare
-    with the optimum: 0, the default 0.3 m, the TB3 radius); shaped starts at
+    >= 0.6 m (so each is admissible at every clearance the tables compare
+    with the optimum: 0, the default 0.55 m from the centre, the TB3 radius); shaped
+    starts at
     cell centres with a uniform random yaw, kept when the footprint at that
     pose is collision free (:func:`oracles.footprint.pose_clearance` > 0).  The
     3 shaped robots of table 2 start where their circumscribed disc fits (so
@@ -158,7 +159,7 @@ GRID_STARTS = 16
 QUICK_GRID_STARTS = 4
 CLEARANCES = (0.0, 0.1, 0.2, 0.3, 0.4, 0.5)
 QUICK_CLEARANCES = (0.0, 0.3)
-START_CLEARANCE = 0.3            # m, point starts (ROS maps)
+START_CLEARANCE = 0.6            # m, point starts (ROS maps): > the default 0.55 m
 GOAL_MARGIN = 0.1                # m beyond the circumscribed radius at the goal
 GRID_RADIUS = 1.0                # cells, the "robot radius" row on grid-frame maps
 REPEAT = 3                       # best of N, alternating
@@ -1038,7 +1039,7 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
          "that mask with the `free` array of the potential.npz fluidplan wrote (0 = the same "
          "map).", "Goal: a seeded cell centre of the largest 4-connected region with exact "
          "clearance >= 0.6 m on ROS maps (the 0.5 m circumscribed radius + 0.1 m), >= 1 cell "
-         "on grid maps; point starts: clearance >= 0.3 m (ROS) or >= 1 cell (grid)."])
+         "on grid maps; point starts: clearance >= 0.6 m (ROS) or >= 1 cell (grid)."])
 
     srows = _success_rows(runs)
     t_succ = Table("1. Success: robots whose circumscribed disc connects start and goal", [
@@ -1232,13 +1233,13 @@ def _targets(ros, runs, srows, quick) -> list[Target]:
                           _per_map([f"{f['map']} {f['ratio']:.2f}x" if f.get("ratio") else
                                     f"{f['map']} failed ({f.get('error')})" for f in fl]),
                           verdict(ok), cmd))
-        cl, ln, ok_c, ok_l = [], [], bool(ros), bool(ros)
+        cl, ln, ch, ok_c, ok_l, ok_ch = [], [], [], bool(ros), bool(ros), bool(ros)
         for run in ros:
             d = next((r for r in run.peer if r.get("default")), None)
             p = next((r for r in run.peer if r.get("peer")), None)
             if not d or not p or d.get("clearance_median") is None or \
                     p.get("clearance_median") is None:
-                ok_c = ok_l = False
+                ok_c = ok_l = ok_ch = False
                 cl.append(f"{run.m.name} not measured")
                 continue
             cl.append(f"{run.m.name} {d['clearance_median']:.3f} vs {p['clearance_median']:.3f} m")
@@ -1246,12 +1247,30 @@ def _targets(ros, runs, srows, quick) -> list[Target]:
             ln.append(f"{run.m.name} {d['ratio_median']:.3f}x" if d.get("ratio_median")
                       else f"{run.m.name} —")
             ok_l &= d.get("ratio_median") is not None and d["ratio_median"] <= 1.03
+            # the words: "with the clearance you choose" -- the default, else the
+            # smallest --clearance of the table that meets both targets on this map
+            good = [r for r in run.peer if not r.get("peer") and not r.get("error")
+                    and r.get("clearance_median") is not None
+                    and r["clearance_median"] >= p["clearance_median"]
+                    and r.get("ratio_median") is not None and r["ratio_median"] <= 1.03]
+            good.sort(key=lambda r: (not r.get("default"), r.get("setting") or 0.0))
+            if good:
+                g = good[0]
+                name = "default" if g.get("default") else f"--clearance {g['setting']:g}"
+                ch.append(f"{run.m.name} {name}: {g['clearance_median']:.3f} m, "
+                          f"{g['ratio_median']:.3f}x")
+            else:
+                ok_ch = False
+                ch.append(f"{run.m.name} none in the table")
         out.append(Target("robots: at the default clearance, fluidplan's median minimum "
                           "clearance ≥ the Nav2-style peer's", "≥ peer", _per_map(cl),
                           verdict(ok_c), cmd))
         out.append(Target("robots: at the default clearance, median length ≤ 1.03x the "
                           "Nav2-style peer's (per start)", "≤ 1.03x", _per_map(ln),
                           verdict(ok_l), cmd))
+        out.append(Target("robots: a clearance (the default, else the smallest --clearance "
+                          "of table 4) with median clearance ≥ the peer's and median length "
+                          "≤ 1.03x", "one per map", _per_map(ch), verdict(ok_ch), cmd))
     # 5. per kind of setting, every map
     rows = [r for run in runs for r in run.length]
     for kind, label in (("c = 0", "c = 0"), ("default", "the default clearance"),

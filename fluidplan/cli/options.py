@@ -191,9 +191,10 @@ robot_radius_option = click.option(
          "keep R from every wall. Default: the scenario's robot.radius, else 0.")
 clearance_option = click.option(
     "--clearance", type=NUMBER, default=None, metavar="C", callback=_length("--clearance"),
-    help="Keep C (map units) from walls where the free space allows, as much as it allows "
-         "elsewhere; never a reason to fail. Default: the scenario's planner.clearance, "
-         "else 0.3 m on a world-frame map and 0 on a grid.")
+    help="Keep C (map units) from walls beyond the robot's radius where the free space "
+         "allows, as much as it allows elsewhere; never a reason to fail. Default: the "
+         "scenario's planner.clearance, else on a world-frame map 0.55 m from the robot's "
+         "centre (Nav2's stock inflation radius; 0.55 - R beyond a radius R) and 0 on a grid.")
 spacing_option = click.option(
     "--spacing", type=NUMBER, default=None, metavar="D", callback=_length("--spacing"),
     help="Poses at most D apart along every path (map units). Default: one cell.")

@@ -82,7 +82,8 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
     targets = [out / "paths.csv", out / "summary.csv", overlay]
     refuse_overwrite_inputs(targets, [potential_path, scen, starts_file])
     preflight_outputs(targets)
-    planner, speed = planner_options(scen, method, frame, clearance=clearance, spacing=spacing)
+    planner, speed = planner_options(scen, method, frame, clearance=clearance, spacing=spacing,
+                                     radius=solution.radius)
     if not quiet:
         for n in planner_notices(planner, starts, method=method, clearance=clearance,
                                  spacing=spacing):

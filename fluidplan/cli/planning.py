@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..core.path import PlannedPath, Status
 from ..core.planner import MissingShapeError, Planner
-from ..core.problem import PlannerOptions, SpeedOptions, default_clearance
+from ..core.problem import PlannerOptions, SpeedOptions
 from ..core.solution import Solution
 from ..errors import InputError
 from ..io.paths_csv import write_paths_csv, write_summary_csv
@@ -23,18 +23,19 @@ WARNINGS = 20
 
 
 
-def planner_options(scenario, method: str | None, frame, *, clearance=None, spacing=None
-                    ) -> tuple[PlannerOptions, SpeedOptions]:
-    """The scenario's planner and speed options (or the frame's defaults), with the command
-    line's ``--method``, ``--clearance`` and ``--spacing`` (frame units)."""
+def planner_options(scenario, method: str | None, frame, *, clearance=None, spacing=None,
+                    radius: float = 0.0) -> tuple[PlannerOptions, SpeedOptions]:
+    """The scenario's planner and speed options (or the defaults), with the command line's
+    ``--method``, ``--clearance`` and ``--spacing`` (frame units); a clearance neither asks
+    for is the frame's default beyond the robots' ``radius`` (cells)."""
     if scenario is not None:
         planner, speed = scenario.problem.planner, scenario.problem.speed
     else:
-        planner = PlannerOptions(clearance=default_clearance(frame))
-        speed = SpeedOptions()
+        planner, speed = PlannerOptions(), SpeedOptions()
     if method is not None:
         planner = replace(planner, method=method)
-    return planner_overrides(planner, frame, clearance=clearance, spacing=spacing), speed
+    planner = planner_overrides(planner, frame, clearance=clearance, spacing=spacing)
+    return planner.for_radius(frame, radius), speed
 
 
 def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: SpeedOptions, *,

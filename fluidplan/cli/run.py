@@ -76,7 +76,7 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
     finally:
         progress.done()
     planner, speed = planner_options(scen, None, scen.frame, clearance=clearance,
-                                     spacing=spacing)
+                                     spacing=spacing, radius=solution.radius)
     if not quiet:
         for n in solver_notices(solution) + planner_notices(planner, starts,
                                                               clearance=clearance,

@@ -69,7 +69,11 @@ class Planner:
     def __init__(self, solution: Solution, options: PlannerOptions | None = None,
                  speed: SpeedOptions | None = None) -> None:
         self.solution = solution
-        self.options = options or PlannerOptions()
+        asked = options or PlannerOptions()
+        #: the options as given: a clearance of None is resolved per body (below, and for
+        #: the circumscribed disc of a shape in :meth:`_disc_certificate`)
+        self._asked = asked
+        self.options = asked.for_radius(solution.frame, solution.radius)
         self.speed = speed or SpeedOptions()
         self._fields: dict[int, DescentField] = {}
         self._routes: dict[int, np.ndarray] = {}
@@ -393,8 +397,9 @@ class Planner:
         rc = float(fp.radius)
         cert = self._certificates.get(rc)
         if cert is None:
+            clearance = self._asked.for_radius(self.solution.frame, rc).clearance
             cert = self._certificates[rc] = DiscCertificate(
-                self.clearance_map, self.solution.point.sinks[0], rc, self.options.clearance)
+                self.clearance_map, self.solution.point.sinks[0], rc, clearance)
         got = cert.poses(rb.x, rb.y, rb.theta, self.options.spacing)
         if got is None:
             return None

@@ -9,7 +9,7 @@ lengths in cells; the user's frame lives in :class:`~fluidplan.core.grid.Frame`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from ..errors import InputError, ModelError
 from .grid import Frame, OccupancyGrid, cell_of
@@ -22,12 +22,12 @@ __all__ = [
 ]
 
 SOURCE_MODELS = ("point", "distributed")
-#: The clearance (metres) routes prefer in the world frame when none is asked for.  Nav2's
-#: inflation layer spreads cost out to 0.55 m from walls by default; a preference of
-#: 0.3 m beyond the robot's own radius keeps a path off shelves and door frames in open
-#: space (measured against a Nav2-style planner: BENCHMARKS.md) without the long detours
-#: a wider margin costs.  The grid frame has no scale: no preference there.
-DEFAULT_WORLD_CLEARANCE = 0.3
+#: The clearance (metres) from the robot's centre to the walls that routes prefer in the
+#: world frame when none is asked for: Nav2's stock inflation radius (``inflation_radius:
+#: 0.55`` in nav2_bringup's params), which Nav2 measures from the centre as well.  A robot of
+#: radius R is asked to keep 0.55 m - R beyond its body (0.445 m for a TurtleBot3, 0.55 m
+#: for a point).  The grid frame has no scale: no preference there.
+DEFAULT_WORLD_CLEARANCE = 0.55
 SOLVERS = ("auto", "multigrid", "mam", "sor", "direct")
 PLANNERS = ("shortest", "descent", "sfm", "fdc", "streamline")
 #: Speeds (and the acceleration limit) a robot may be given, in frame units per time unit:
@@ -53,9 +53,13 @@ class Endpoint:
         return cell_of(self.x, self.y)
 
 
-def default_clearance(frame: Frame) -> float:
-    """The preferred clearance in cells when none is asked for (see DEFAULT_WORLD_CLEARANCE)."""
-    return DEFAULT_WORLD_CLEARANCE / frame.cell_size if frame.kind == "world" else 0.0
+def default_clearance(frame: Frame, radius: float = 0.0) -> float:
+    """The preferred clearance beyond a body of ``radius`` (cells), in cells, when none is
+    asked for: :data:`DEFAULT_WORLD_CLEARANCE` from the centre less the radius, never below
+    0; 0 in the grid frame."""
+    if frame.kind != "world":
+        return 0.0
+    return max(DEFAULT_WORLD_CLEARANCE / frame.cell_size - radius, 0.0)
 
 
 def check_balance(sources, sinks, *, tol: float = 1e-9) -> None:
@@ -136,9 +140,11 @@ class PlannerOptions:
     #: Largest distance between two poses of a tightened path, in cells (None: no
     #: resampling).  Untightened paths keep the cell-to-cell steps they were traced with.
     spacing: float | None = 1.0
-    #: The clearance (cells) routes keep from walls where the free space allows: a soft
-    #: preference of the ``shortest`` method, never a reason to fail.
-    clearance: float = 0.0
+    #: The clearance (cells) routes keep from walls beyond the robot's body where the free
+    #: space allows: a soft preference of the ``shortest`` method, never a reason to fail.
+    #: None: the frame's default for the robot's radius (:func:`default_clearance`,
+    #: resolved by :meth:`for_radius`).
+    clearance: float | None = None
 
     def __post_init__(self) -> None:
         if self.method not in PLANNERS:
@@ -152,9 +158,17 @@ class PlannerOptions:
         if self.spacing is not None and not (math.isfinite(self.spacing) and self.spacing > 0):
             raise InputError("must be a positive number", key="planner.spacing",
                              value=self.spacing)
-        if not (math.isfinite(self.clearance) and self.clearance >= 0):
+        if self.clearance is not None and not (math.isfinite(self.clearance)
+                                               and self.clearance >= 0):
             raise InputError("must be a number of at least 0", key="planner.clearance",
                              value=self.clearance)
+
+    def for_radius(self, frame: Frame, radius: float) -> PlannerOptions:
+        """These options with the clearance resolved for a body of ``radius`` (cells): the
+        one asked for, else the frame's default beyond that radius."""
+        if self.clearance is not None:
+            return self
+        return replace(self, clearance=default_clearance(frame, radius))
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,6 @@ from ..core.problem import (
     SolverOptions,
     SpeedOptions,
     check_balance,
-    default_clearance,
 )
 from ..core.shapes.shape import MAX_POLYGON_VERTICES
 from ..errors import InputError, MapError, ScenarioError
@@ -350,7 +349,6 @@ def _options(rd: _Reader, data: dict, frame: Frame):
     for k in ("clearance", "spacing"):
         if k in planner:
             kw[k] = rd.number(planner[k], ("planner", k)) / frame.cell_size
-    kw.setdefault("clearance", default_clearance(frame))
     planner_opts = _build(rd, PlannerOptions, "planner", kw)
 
     speed = rd.mapping(_section(rd, data, "speed"), ("speed",), SPEED_KEYS)

@@ -98,13 +98,47 @@ def test_a_passage_narrower_than_the_clearance_is_taken_along_its_middle():
     assert path_clearance(free, p.x, p.y) > 2.0 - 0.3
 
 
-def test_world_frame_default_clearance_is_the_documented_one():
+def test_the_default_clearance_is_nav2s_inflation_radius_from_the_centre():
     from fluidplan.core.grid import Frame
     from fluidplan.core.problem import DEFAULT_WORLD_CLEARANCE, default_clearance
 
-    assert DEFAULT_WORLD_CLEARANCE == pytest.approx(0.3)
-    assert default_clearance(Frame("world", 10, 0.05)) == pytest.approx(0.3 / 0.05)
-    assert default_clearance(Frame("grid", 10)) == 0.0
+    world, grid = Frame("world", 10, 0.05), Frame("grid", 10)
+    assert DEFAULT_WORLD_CLEARANCE == pytest.approx(0.55)      # nav2_bringup's params
+    assert default_clearance(world) == pytest.approx(11.0)
+    assert default_clearance(world, 2.1) == pytest.approx(11.0 - 2.1)   # beyond the body
+    assert default_clearance(world, 20.0) == 0.0
+    assert default_clearance(grid, 2.0) == 0.0
+    assert PlannerOptions().for_radius(world, 2.0).clearance == pytest.approx(9.0)
+    assert PlannerOptions(clearance=1.5).for_radius(world, 2.0).clearance == 1.5
+
+
+def _hall_with_pillar():
+    """80 x 140 cells walled, a 30 x 30 pillar leaving 24-cell aisles above and below it."""
+    free = np.ones((80, 140), bool)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+    free[25:55, 55:85] = False
+    return free
+
+
+def test_without_a_clearance_a_world_frame_disc_keeps_055_m_from_its_centre():
+    from fluidplan.core.grid import Frame
+
+    free = _hall_with_pillar()
+    frame = Frame("world", free.shape[0], 0.05)           # 5 cm cells: 0.55 m = 11 cells
+    sol = solved_on(free, (40, 125), robot_radius=2.0, frame=frame)
+    (p,) = plan(sol, robots_at([(15.0, 40.0)]))
+    (q,) = plan(sol, robots_at([(15.0, 40.0)]), planner=PlannerOptions(clearance=0.0))
+    assert p.reached and q.reached
+    # round the pillar in aisles that allow 12 cells: the default keeps 11 from the centre
+    # (a soft preference: within 0.1 cell, 5 mm, at the corner), an explicit 0 hugs the
+    # pillar at the radius (brute-force clearance of both)
+    assert path_clearance(free, p.x, p.y) > 11.0 - 0.1
+    assert path_clearance(free, q.x, q.y) < 2.0 + 0.5
+    assert p.min_clearance == pytest.approx(path_clearance(free, p.x, p.y) - 2.0, abs=1e-6)
+    # the grid frame has no scale, so no preference: the same disc hugs the pillar
+    g = solved_on(free, (40, 125), robot_radius=2.0)
+    (r,) = plan(g, robots_at([(15.0, 40.0)]))
+    assert path_clearance(free, r.x, r.y) < 2.0 + 0.5
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])

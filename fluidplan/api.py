@@ -114,9 +114,11 @@ def load_solution(path) -> Solution:
     return _load_solution(path)[0]
 
 
-def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict) -> tuple[Status, str]:
+def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
+                   ) -> tuple[Status, str, str]:
     """What ``run`` will decide for a shaped robot: its configuration space and the lattice
-    search, then the circumscribed-disc certificate, without the potential."""
+    search, then the circumscribed-disc certificate, without the potential.  Returns the
+    status, the reason (when not reached) and how it was decided."""
     key = robot.shape.key
     goal_cell = goal.cell
     if key not in spaces:
@@ -125,19 +127,24 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict) -> tuple[St
         spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None,
                        distance_to(cs.cfree, goal_cell) if ok else None)
     cs, motions, distance = spaces[key]
+    # the certificate first: one disc route per radius answers every robot of that shape,
+    # where the lattice search costs a search per robot
+    cert_key = ("certificate", float(cs.fp.radius))
+    if cert_key not in spaces:
+        cmap = spaces.get("clearance_map") or ClearanceMap(free)
+        spaces["clearance_map"] = cmap
+        spaces[cert_key] = DiscCertificate(cmap, goal, cs.fp.radius)
+    if spaces[cert_key].path(robot.x, robot.y) is not None:
+        return Status.REACHED, "", "its circumscribed disc travels from start to goal"
+    lattice = f"{cs.fp.K} headings, 1/{cs.fp.sub}-cell positions"
     if motions is None:
-        verdict = Status.UNREACHABLE, "the robot fits in no heading at the goal"
-    else:
-        verdict = motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
-    if verdict[0] is not Status.REACHED:
-        cert_key = ("certificate", float(cs.fp.radius))
-        if cert_key not in spaces:
-            cmap = spaces.get("clearance_map") or ClearanceMap(free)
-            spaces["clearance_map"] = cmap
-            spaces[cert_key] = DiscCertificate(cmap, goal, cs.fp.radius)
-        if spaces[cert_key].path(robot.x, robot.y) is not None:
-            return Status.REACHED, ""
-    return verdict
+        return (Status.UNREACHABLE, "the robot fits in no heading at the goal",
+                f"configuration space ({lattice})")
+    status, reason = motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
+    if status is Status.REACHED:
+        return (status, reason, f"start pose collision free; start and goal connected in "
+                                f"the configuration space ({lattice})")
+    return status, reason, f"lattice search over {lattice}"
 
 
 def check_scenario(scen: Scenario) -> dict:
@@ -171,6 +178,7 @@ def check_scenario(scen: Scenario) -> dict:
     for r in scen.all_starts:
         lab = grid.region_of(r.cell)
         rr, cc = r.cell
+        how = "the start's free region holds the goal"
         if not grid.in_bounds(rr, cc):
             status, reason = Status.OFF_MAP, "the start is off the map"
         elif not grid.free[rr, cc]:
@@ -178,12 +186,13 @@ def check_scenario(scen: Scenario) -> dict:
         elif lab not in goal_regions:
             status, reason = Status.UNREACHABLE, "the start's free region holds no goal"
         elif r.shape is not None:
-            status, reason = _shape_verdict(grid.free, r, problem.sinks[0], spaces)
+            status, reason, how = _shape_verdict(grid.free, r, problem.sinks[0], spaces)
         else:
             status, reason = Status.REACHED, ""
         starts.append({"name": r.name, "at": point(r.x, r.y), "region": lab,
                        "shape": None if r.shape is None else r.shape.describe()["type"],
                        "status": str(status), "reason": reason,
+                       "decided_by": how if status == Status.REACHED or r.shape else "",
                        "reaches_goal": status == Status.REACHED})
     return {
         "scenario": str(scen.path),

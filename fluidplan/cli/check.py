@@ -58,6 +58,8 @@ def command(scenario, as_json, quiet):
         for s in starts[:50]:
             mark = "" if s["reaches_goal"] else f"  <- {s['status']}: {s['reason']}"
             shape = f" [{s['shape']}]" if s["shape"] else ""
+            if s["shape"] and s["decided_by"]:
+                mark += f" ({s['decided_by']})"
             result(f"  {s['name']}{shape} {s['at']}: region {s['region']}{mark}")
         if len(starts) > 50:
             result(f"  ... and {len(starts) - 50} more (--json lists all)")

@@ -92,7 +92,9 @@ class PlannedPath:
         out = np.ones(self.x.size, dtype=np.int8)
         if out.size:
             out[0] = 0
-            still = (np.diff(self.x) == 0) & (np.diff(self.y) == 0)
+            # standing still: no move as far as float64 tells (a turn's interpolated
+            # positions may differ in the last bits)
+            still = np.hypot(np.diff(self.x), np.diff(self.y)) <= 1e-9
             out[1:][still & (wrap_degrees(np.diff(self.theta)) != 0)] = 2
         return out
 

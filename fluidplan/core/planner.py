@@ -346,7 +346,6 @@ class Planner:
                                       successor_rule(field, "shortest", route=route),
                                       4 * int(field.solved.sum()) + 16)
             seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
-            goal = seq[-1]
             sink = cpot.sinks[0]
             res = motions.plan((rb.x, rb.y, rb.theta), seq, (sink.x, sink.y), distance)
             info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
@@ -369,21 +368,7 @@ class Planner:
             x, y, th = res.x, res.y, res.theta
             if self.options.spacing:
                 x, y, th = resample_poses(x, y, th, self.options.spacing, cs.fp.radius)
-            rr, cc = cells_of(x, y)
-            phi = _phi_at_cells(field, np.clip(rr, 0, field.h - 1), np.clip(cc, 0, field.w - 1))
-            # time: a turn on the spot takes as long as its farthest point's arc
-            dth = np.radians(np.abs(wrap_degrees(np.diff(th))))
-            ds = np.hypot(np.diff(x), np.diff(y))
-            eff = np.maximum(ds, dth * cs.fp.radius)
-            cum = np.concatenate([[0.0], np.cumsum(eff)])
-            spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
-                                    field.reference_gradient, self.solution.frame.cell_size)
-            clear = footprint_clearance(self.solution.grid.free, cs.fp.outline, x, y, th)
-            p = PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
-                            speed=spd, time=tm, start=(rb.x, rb.y),
-                            goal=(float(goal[1]), float(goal[0])),
-                            seconds=time.perf_counter() - tr, min_clearance=clear,
-                            fallbacks=res.searches, method="shaped", shape=rb.shape)
+            p = self._shaped_path(rb, cs.fp, x, y, th, time.perf_counter() - tr, res.searches)
             p.info.update(info)
             out.append(p)
         for p in out:
@@ -404,22 +389,55 @@ class Planner:
         if got is None:
             return None
         x, y, th = got
+        p = self._shaped_path(rb, fp, x, y, th, seconds, 1)
+        p.info["how"] = "circumscribed disc"
+        return p
+
+    def _shaped_path(self, rb: Robot, fp, x, y, th, seconds: float, searches: int
+                     ) -> PlannedPath:
+        """A reached shaped path from its poses: φ, speed (Eq. 25; a turn on the spot takes
+        as long as its farthest point's arc) and the footprint's own clearance."""
+        x, y, th = distinct_poses(x, y, th)
         field = self.field(self.solution.point)
         rr, cc = cells_of(x, y)
         phi = _phi_at_cells(field, np.clip(rr, 0, field.h - 1), np.clip(cc, 0, field.w - 1))
         dth = np.radians(np.abs(wrap_degrees(np.diff(th))))
-        eff = np.maximum(np.hypot(np.diff(x), np.diff(y)), dth * rc)
+        eff = np.maximum(np.hypot(np.diff(x), np.diff(y)), dth * float(fp.radius))
         cum = np.concatenate([[0.0], np.cumsum(eff)])
         spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
                                 field.reference_gradient, self.solution.frame.cell_size)
         clear = footprint_clearance(self.solution.grid.free, fp.outline, x, y, th)
-        sink = cert.goal
-        p = PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
-                        speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
-                        seconds=seconds, min_clearance=clear, fallbacks=1, method="shaped",
-                        shape=rb.shape)
-        p.info["how"] = "circumscribed disc"
-        return p
+        sink = self.solution.point.sinks[0]
+        return PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
+                           speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
+                           seconds=seconds, min_clearance=clear, fallbacks=searches,
+                           method="shaped", shape=rb.shape)
+
+
+#: Poses closer than this to the one before (cells, and degrees) are the same pose.
+_SAME_POSE = (1e-6, 1e-3)
+
+
+def distinct_poses(x, y, th) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The poses without those that repeat the pose before them (within :data:`_SAME_POSE`):
+    a path never starts with its start twice, nor stands still between two poses.  The
+    last pose is kept (it is the goal) in place of the one it repeats."""
+    x, y, th = (np.asarray(v, dtype=np.float64) for v in (x, y, th))
+    if x.size < 2:
+        return x, y, th
+    keep = np.ones(x.size, bool)
+    last = 0
+    for i in range(1, x.size):
+        if (np.hypot(x[i] - x[last], y[i] - y[last]) <= _SAME_POSE[0]
+                and abs(wrap_degrees(th[i] - th[last])) <= _SAME_POSE[1]):
+            if i == x.size - 1:
+                keep[last] = last == 0     # the goal stands for the pose it repeats
+                keep[i] = True
+            else:
+                keep[i] = False
+            continue
+        last = i
+    return x[keep], y[keep], th[keep]
 
 def _phi_at_cells(field: DescentField, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     """φ of the cells (NaN where not solved)."""

@@ -347,17 +347,22 @@ class Planner:
                                       4 * int(field.solved.sum()) + 16)
             seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
             sink = cpot.sinks[0]
-            res = motions.plan((rb.x, rb.y, rb.theta), seq, (sink.x, sink.y), distance)
+            pose = (rb.x, rb.y, rb.theta)
+            res = motions.plan(pose, seq, (sink.x, sink.y), distance, complete=False)
             info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
                     "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
-                # the lattice is coarser than the map: where the robot's circumscribed disc
-                # connects start and goal, it reaches the goal by the disc's path
+                # where the robot's circumscribed disc connects start and goal, it reaches
+                # the goal by the disc's path: one route per radius answers that at once,
+                # where the complete lattice search may take minutes (17-166 s per AMR on
+                # willow at 10 cm); the search decides only where the disc cannot go
                 cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
                 if cert is not None:
                     cert.info = {**info, **cert.info}
                     out.append(cert)
                     continue
+                res = motions.plan(pose, seq, (sink.x, sink.y), distance)
+                info.update(searches=res.searches, expansions=res.expansions, how=res.how)
             if res.status != Status.REACHED:
                 p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
                 p.theta = res.theta

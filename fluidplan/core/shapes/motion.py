@@ -152,8 +152,13 @@ class ShapeMotionPlanner:
 
     # -- the whole motion ---------------------------------------------------------------
     def plan(self, start: tuple[float, float, float | None], cells: list[tuple[int, int]],
-             goal_xy: tuple[float, float], distance: np.ndarray | None) -> Motion:
-        """Poses from ``start`` to the goal: ``cells`` is the global path (goal cell last)."""
+             goal_xy: tuple[float, float], distance: np.ndarray | None, *,
+             complete: bool = True) -> Motion:
+        """Poses from ``start`` to the goal: ``cells`` is the global path (goal cell last).
+
+        The follow of ``cells`` first; where it fails, the complete lattice search, or with
+        ``complete=False`` a ``stuck`` motion (the caller has a cheaper way to try first).
+        """
         fp, cs = self.fp, self.cs
         sx, sy, st = start
         toward = cells[min(3, len(cells) - 1)][::-1] if len(cells) > 1 else goal_xy
@@ -167,6 +172,11 @@ class ShapeMotionPlanner:
                         how="follow", searches=res.searches, bitmap_limited=res.bitmap_limited,
                         expansions=res.expansions)
         poses = res.poses
+        if res.status != Status.REACHED and not complete:
+            motion.status, motion.reason = Status.STUCK, "the follow of the global path failed"
+            motion.x, motion.y = np.array([sx]), np.array([sy])
+            motion.theta = np.array([theta])
+            return motion
         if res.status != Status.REACHED:
             found = complete_search(cs, lattice_start, cells[-1], distance)
             motion.expansions += found.expansions

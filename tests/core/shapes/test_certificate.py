@@ -82,7 +82,7 @@ def test_the_planner_falls_back_on_the_certificate_where_the_lattice_fails(monke
     free = _two_rooms(9)
     sol = solved_on(free, (16, 50), shapes=[RECT])
 
-    def lattice_gives_up(self, start, cells, goal_xy, distance):
+    def lattice_gives_up(self, start, cells, goal_xy, distance, complete=True):
         return Motion(Status.UNREACHABLE, np.array([start[0]]), np.array([start[1]]),
                       np.array([0.0]), reason="lattice gave up (test)")
 
@@ -92,6 +92,30 @@ def test_the_planner_falls_back_on_the_certificate_where_the_lattice_fails(monke
     assert p.info["how"] == "circumscribed disc"
     assert check_motion(~free, RECT.outline(), p.x, p.y, p.theta) == []
     assert p.min_clearance > 0
+
+
+def test_the_certificate_is_tried_before_the_complete_lattice_search(monkeypatch):
+    """Where the follow fails but the disc connects start and goal, the complete search
+    (minutes on a building map) is never run."""
+    free = _two_rooms(9)
+    sol = solved_on(free, (16, 50), shapes=[RECT])
+    calls = []
+
+    def follow_fails(self, start, cells, goal_xy, distance, complete=True):
+        calls.append(complete)
+        return Motion(Status.STUCK if not complete else Status.UNREACHABLE,
+                      np.array([start[0]]), np.array([start[1]]), np.array([0.0]),
+                      reason="follow failed (test)")
+
+    monkeypatch.setattr(ShapeMotionPlanner, "plan", follow_fails)
+    (p,) = plan(sol, [Robot("cart", 12.0, 16.0, 0.0, RECT)])
+    assert p.status is Status.REACHED and p.info["how"] == "circumscribed disc"
+    assert calls == [False]
+    # where the disc cannot pass (a gap narrower than it), the complete search decides
+    calls.clear()
+    narrow = solved_on(_two_rooms(7), (16, 50), shapes=[RECT])
+    (q,) = plan(narrow, [Robot("cart", 12.0, 16.0, 0.0, RECT)])
+    assert calls == [False, True] and q.status is Status.UNREACHABLE
 
 
 @pytest.mark.parametrize("gap, expect", [(7, Status.UNREACHABLE), (9, Status.REACHED)])

@@ -101,6 +101,8 @@ def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarra
     if relax:
         cat = _relax(obstacles, keep, cat, pid, need)
         cat, pid, need = _remove(obstacles, keep, cat, pid, need)
+        if keep is not None:
+            cat, pid, need = _round_corners(obstacles, keep, cat, pid, need)
     bounds = np.concatenate([[0], np.cumsum(np.bincount(pid, minlength=len(parts)))])
     return ([cat[bounds[i]:bounds[i + 1], 0].copy() for i in range(len(parts))],
             [cat[bounds[i]:bounds[i + 1], 1].copy() for i in range(len(parts))])
@@ -243,6 +245,73 @@ def _relax(obstacles, keep, cat, pid, need):
         if not live.any():
             break
     return cat
+
+
+#: Corner rounding: rounds of chamfering, bisections of each chamfer, and the least clearance
+#: (cells) a corner must keep for it to be rounded (below it the arc is too small to matter).
+_ROUND_ROUNDS = 3
+_ROUND_BISECTIONS = 8
+_ROUND_MIN_CLEARANCE = 0.05
+#: Only turns of more than 3 degrees are rounded (cos of the angle at the vertex, 177 deg).
+_ROUND_COS = float(np.cos(np.radians(177.0)))
+
+
+def _round_corners(obstacles, keep, cat, pid, need):
+    """Cut each corner that keeps a clearance ``c`` by the longest valid chamfer, in rounds.
+
+    A path kept ``c`` from a wall corner is taut along an arc of radius ``c``
+    round it, which a single vertex can only circumscribe: at a 90 degree turn
+    that costs (2 - pi/2) c, 5% of the path in a 3-wide maze for a disc of radius
+    1.  Each round replaces every such vertex ``V`` (neighbours ``P``, ``N``) by
+    ``V + s (P - V)/|P - V|`` and ``V + s (N - V)/|N - V|``, with the largest
+    ``s`` (up to half of either segment) whose joining segment keeps the lesser
+    clearance of the two.  Three rounds leave about 0.02 c of that loss at a
+    90 degree turn.  Only turns of more than 3 degrees are cut.  The new vertices
+    lie on valid segments and each chamfer is tested exactly: the path stays valid.
+    """
+    for _ in range(_ROUND_ROUNDS):
+        first, last, _local = _ends(pid)
+        v = np.flatnonzero(~first & ~last)
+        if v.size == 0:
+            break
+        want = np.minimum(need[v - 1], need[v])
+        a, p, b = cat[v - 1], cat[v], cat[v + 1]
+        ua, ub = a - p, b - p
+        la, lb = np.hypot(*ua.T), np.hypot(*ub.T)
+        cos = (ua * ub).sum(axis=1) / np.maximum(la * lb, 1e-300)
+        v_ok = (want > _ROUND_MIN_CLEARANCE) & (la > 1e-6) & (lb > 1e-6) & (cos > _ROUND_COS)
+        v, want, p = v[v_ok], want[v_ok], p[v_ok]
+        if v.size == 0:
+            break
+        ua = ua[v_ok] / la[v_ok, None]
+        ub = ub[v_ok] / lb[v_ok, None]
+        smax = 0.5 * np.minimum(la[v_ok], lb[v_ok])
+        lo, hi = np.zeros(v.size), smax.copy()
+        for _k in range(_ROUND_BISECTIONS):
+            q1, q2 = p + hi[:, None] * ua, p + hi[:, None] * ub
+            ok = _valid(obstacles, keep, q1, q2, want)
+            lo = np.where(ok, hi, lo)
+            if ok.all():
+                break
+            hi = np.where(ok, hi, 0.5 * (lo + hi))
+        cut = lo > 1e-3
+        if not cut.any():
+            break
+        v, want, p, s_ = v[cut], want[cut], p[cut], lo[cut]
+        q1, q2 = p + s_[:, None] * ua[cut], p + s_[:, None] * ub[cut]
+        # every cut vertex becomes two: q1 (segment to q2 keeps ``want``), then q2
+        reps = np.ones(cat.shape[0], dtype=np.int64)
+        reps[v] = 2
+        at = np.cumsum(reps) - reps                       # where each old vertex lands
+        new_cat = np.repeat(cat, reps, axis=0)
+        new_pid = np.repeat(pid, reps)
+        new_need = np.repeat(need, reps)
+        new_cat[at[v]] = q1
+        new_cat[at[v] + 1] = q2
+        new_need[at[v]] = want
+        new_need[at[v] + 1] = need[v]
+        cat, pid, need = new_cat, new_pid, new_need
+    return cat, pid, need
 
 
 #: Snapping: how far from a vertex (beyond its segments' clearance) corners are looked for,

@@ -60,7 +60,7 @@ def test_a_certified_path_keeps_the_circumradius_and_the_robot_never_collides(se
         assert (x[0], y[0]) == (float(c), float(r)) and (x[-1], y[-1]) == (gc, gr)
         # spaced: no step, and no point of the robot on a turn, farther than 1 cell
         turn = np.radians(np.abs((np.diff(th) + 180) % 360 - 180)) * rc
-        assert np.maximum(np.hypot(np.diff(x), np.diff(y)), turn).max() <= 1.0 + 1e-9
+        assert np.maximum(np.hypot(np.diff(x), np.diff(y)), turn).max(initial=0) <= 1 + 1e-9
         # a turn on the spot happens standing still, a move keeps its heading
         assert np.all(np.diff(th)[moved] == 0)
 

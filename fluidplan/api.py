@@ -119,6 +119,16 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     """What ``run`` will decide for a shaped robot: its configuration space and the lattice
     search, then the circumscribed-disc certificate, without the potential.  Returns the
     status, the reason (when not reached) and how it was decided."""
+    # the certificate first: one disc route per radius answers every robot of that shape,
+    # and needs no configuration space; the lattice search costs a search per robot
+    rc = float(robot.shape.circumradius)
+    cert_key = ("certificate", rc)
+    if cert_key not in spaces:
+        cmap = spaces.get("clearance_map") or ClearanceMap(free)
+        spaces["clearance_map"] = cmap
+        spaces[cert_key] = DiscCertificate(cmap, goal, rc)
+    if spaces[cert_key].path(robot.x, robot.y) is not None:
+        return Status.REACHED, "", "its circumscribed disc travels from start to goal"
     key = robot.shape.key
     goal_cell = goal.cell
     if key not in spaces:
@@ -127,15 +137,9 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
         spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None,
                        distance_to(cs.cfree, goal_cell) if ok else None)
     cs, motions, distance = spaces[key]
-    # the certificate first: one disc route per radius answers every robot of that shape,
-    # where the lattice search costs a search per robot
-    cert_key = ("certificate", float(cs.fp.radius))
-    if cert_key not in spaces:
-        cmap = spaces.get("clearance_map") or ClearanceMap(free)
-        spaces["clearance_map"] = cmap
-        spaces[cert_key] = DiscCertificate(cmap, goal, cs.fp.radius)
-    if spaces[cert_key].path(robot.x, robot.y) is not None:
-        return Status.REACHED, "", "its circumscribed disc travels from start to goal"
+    if cs.too_big:
+        return (Status.UNREACHABLE, "the robot is wider than the map in every direction",
+                "its size")
     lattice = f"{cs.fp.K} headings, 1/{cs.fp.sub}-cell positions"
     if motions is None:
         return (Status.UNREACHABLE, "the robot fits in no heading at the goal",

@@ -14,8 +14,9 @@ kept with the solution:
   none.  Only the band in between is tested heading by heading.
 * In the band, the number of blocked cells under the footprint's raster is
   summed row by row from prefix sums of the blocked mask (two gathers per
-  raster row), exactly, in integers.  A centrally symmetric footprint reuses
-  heading ``k`` for ``k + K/2`` on the cell centres.
+  raster row), exactly, in integers.  A centrally symmetric footprint (a
+  rectangle) reuses heading ``k`` for ``k + K/2``: turned half round about its
+  origin it covers the same points.
 
 A cell is in ``cfree`` when some position based in it fits at some heading;
 that is the space the shape's potential is solved on (DESIGN-NOTES §5), so the
@@ -277,7 +278,8 @@ def _compute_tables(free: np.ndarray, fp: Footprint) -> CspaceTables:
     np.cumsum(prefix[:, 1:], axis=0, out=sat[1:, 1:])
     sat_stride = sat.shape[1]
     sat_flat = sat.ravel()
-    symmetric = sub == 1 and k_count % 2 == 0 and _centrally_symmetric(fp.outline)
+    # a centrally symmetric footprint covers the same cells turned half round, at any phase
+    symmetric = k_count % 2 == 0 and _centrally_symmetric(fp.outline)
     opens, bands, bits = [], [], []
     for py in range(sub):
         for px in range(sub):

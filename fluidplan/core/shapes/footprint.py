@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from .shape import Shape
 
@@ -175,24 +176,51 @@ def footprint_clearance(free: np.ndarray, outline: np.ndarray, x, y, theta,
     Exact for each pose: the distance between a polygon and a square is the
     smallest vertex-to-edge distance between them (0 when they meet).  Only
     occupied cells within ``reach`` of the footprint are considered; beyond
-    that the clearance is reported as ``reach``.
+    that the clearance is reported as ``reach``.  Poses are taken nearest the
+    walls first, by a distance-transform bound (the footprint lies within its
+    circumscribed disc, and a point's clearance is at least the centre distance
+    of its cell, less half a diagonal and its offset); once that bound reaches
+    the smallest exact clearance found, no further pose can be nearer.
     """
     h, w = free.shape
+    x = np.asarray(x, dtype=np.float64).ravel()
+    y = np.asarray(y, dtype=np.float64).ravel()
+    theta = np.asarray(theta, dtype=np.float64).ravel()
+    if x.size != y.size or x.size != theta.size:
+        raise ValueError("x, y and theta differ in length")
+    if x.size == 0:
+        return reach
     blocked = np.pad(~free, 1, constant_values=True)
+    rad = float(np.hypot(outline[:, 0], outline[:, 1]).max())
+    m = int(math.ceil(rad + reach)) + 2
+    # a crop round the poses: squares beyond it are more than ``reach`` from every footprint
+    c0 = max(int(math.floor(x.min())) - m, -1)
+    c1 = min(int(math.ceil(x.max())) + m, w)
+    r0 = max(int(math.floor(y.min())) - m, -1)
+    r1 = min(int(math.ceil(y.max())) + m, h)
+    crop = blocked[r0 + 1:r1 + 2, c0 + 1:c1 + 2]
+    if not crop.any():
+        return reach
+    edt = ndimage.distance_transform_edt(~crop)
+    rr = np.clip(np.floor(y + 0.5).astype(np.int64) - r0, 0, crop.shape[0] - 1)
+    cc = np.clip(np.floor(x + 0.5).astype(np.int64) - c0, 0, crop.shape[1] - 1)
+    off = np.hypot(x - (cc + c0), y - (rr + r0))
+    bound = edt[rr, cc] - math.sqrt(0.5) - off - rad
     best = reach
-    for px, py, pt in zip(x, y, theta, strict=True):
-        poly = polygon_at(outline, px, py, pt)
-        lo = np.floor(poly.min(axis=0) - reach).astype(int)
-        hi = np.ceil(poly.max(axis=0) + reach).astype(int)
-        c0, r0 = max(lo[0], -1), max(lo[1], -1)
-        c1, r1 = min(hi[0], w), min(hi[1], h)
-        sub = blocked[r0 + 1:r1 + 2, c0 + 1:c1 + 2]
-        rr, cc = np.nonzero(sub)
-        if rr.size == 0:
+    for i in np.argsort(bound, kind="stable"):
+        if bound[i] >= best:
+            break
+        poly = polygon_at(outline, x[i], y[i], theta[i])
+        # squares farther than the best so far cannot lower it
+        lo = np.floor(poly.min(axis=0) - best).astype(int)
+        hi = np.ceil(poly.max(axis=0) + best).astype(int)
+        a0, b0 = max(lo[0], -1), max(lo[1], -1)
+        a1, b1 = min(hi[0], w), min(hi[1], h)
+        sub = blocked[b0 + 1:b1 + 2, a0 + 1:a1 + 2]
+        br, bc = np.nonzero(sub)
+        if br.size == 0:
             continue
-        by = (rr + r0).astype(float)
-        bx = (cc + c0).astype(float)
-        d = polygon_square_distance(poly, bx, by)
+        d = polygon_square_distance(poly, (bc + a0).astype(float), (br + b0).astype(float))
         best = min(best, float(d.min()))
         if best <= 0.0:
             return 0.0

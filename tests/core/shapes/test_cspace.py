@@ -40,3 +40,22 @@ def test_a_given_configuration_space_is_used_as_it_is():
     mine[10, 10] = True
     cs = ConfigurationSpace(free, RECT, cfree=mine)
     assert cs.cfree is not None and cs.cfree.sum() == 1 and cs.cfree[10, 10]
+
+
+def test_every_lattice_pose_is_free_exactly_where_its_grown_footprint_meets_no_wall():
+    # the tables (distance bounds, box counts, the half-turn symmetry of a rectangle at
+    # sub-cell phases) against the footprint rasterised at each pose on its own
+    rng = np.random.default_rng(7)
+    free = rng.random((20, 20)) > 0.06
+    free[[0, -1], :] = free[:, [0, -1]] = False
+    for shape in (Shape("rectangle", length=5, width=2.5),
+                  Shape("polygon", points=[[-2, -1], [2, -1], [2, 1], [-0.5, 1], [-0.5, 0],
+                                           [-2, 0]])):
+        cs = ConfigurationSpace(free, shape)
+        sub, kk = cs.fp.sub, cs.fp.K
+        assert sub > 1
+        for iy in range(0, cs.h * sub, 4):
+            for ix in range(1, cs.w * sub, 3):
+                for k in range(kk):
+                    assert cs.lattice_free(ix, iy, k) == cs.pose_free(ix / sub, iy / sub,
+                                                                      cs.fp.theta(k))

@@ -353,16 +353,16 @@ class Planner:
                     "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
                 # where the robot's circumscribed disc connects start and goal, it reaches
-                # the goal by the disc's path: one route per radius answers that at once,
-                # where the complete lattice search may take minutes (17-166 s per AMR on
-                # willow at 10 cm); the search decides only where the disc cannot go
+                # the goal by the disc's path (one route per radius, and a path that keeps
+                # its clearance); the lattice search decides only where the disc cannot go
                 cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
                 if cert is not None:
                     cert.info = {**info, **cert.info}
                     out.append(cert)
                     continue
-                res = motions.plan(pose, seq, (sink.x, sink.y), distance)
-                info.update(searches=res.searches, expansions=res.expansions, how=res.how)
+                res = motions.plan(pose, seq, (sink.x, sink.y), distance, follow=False)
+                info.update(searches=info["searches"] + res.searches,
+                            expansions=info["expansions"] + res.expansions, how=res.how)
             if res.status != Status.REACHED:
                 p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
                 p.theta = res.theta

@@ -27,7 +27,7 @@ from ..path import Status
 from .cspace import ConfigurationSpace, lattice_cell
 from .follow import PoseFollower, compress
 from .footprint import footprint_clearance
-from .search import complete_search
+from .search import SearchResult, complete_search
 
 __all__ = ["Motion", "ShapeMotionPlanner", "motion_is_clear", "DELTA", "NOT_CONNECTED"]
 
@@ -37,6 +37,13 @@ DELTA = 0.05
 #: cannot reach: no path of cells where it fits in some heading joins them.
 NOT_CONNECTED = ("start and goal not connected in the configuration space: the robot fits in "
                  "no heading somewhere between them")
+
+
+def _searched(fp, found: SearchResult) -> str:
+    """Why the complete search found no path, with the resolution it searched."""
+    return (f"start and goal not connected in the configuration space at {fp.K} headings and "
+            f"1/{fp.sub}-cell positions (the goal's region: {found.expansions:,} arcs of "
+            "free headings)")
 
 
 @dataclass
@@ -142,22 +149,20 @@ class ShapeMotionPlanner:
         if distance is not None and not np.isfinite(distance[lattice_cell(*got[1][:2],
                                                                           self.fp.sub)]):
             return Status.UNREACHABLE, NOT_CONNECTED
-        found = complete_search(self.cs, got[1], goal_cell, distance)
+        found = complete_search(self.cs, got[1], goal_cell)
         if found.poses is None:
-            return Status.UNREACHABLE, (f"start and goal not connected in the configuration "
-                                        f"space at {self.fp.K} headings and 1/{self.fp.sub}-cell "
-                                        f"positions ({found.expansions:,} lattice poses "
-                                        "searched)")
+            return Status.UNREACHABLE, _searched(self.fp, found)
         return Status.REACHED, ""
 
     # -- the whole motion ---------------------------------------------------------------
     def plan(self, start: tuple[float, float, float | None], cells: list[tuple[int, int]],
              goal_xy: tuple[float, float], distance: np.ndarray | None, *,
-             complete: bool = True) -> Motion:
+             follow: bool = True, complete: bool = True) -> Motion:
         """Poses from ``start`` to the goal: ``cells`` is the global path (goal cell last).
 
-        The follow of ``cells`` first; where it fails, the complete lattice search, or with
-        ``complete=False`` a ``stuck`` motion (the caller has a cheaper way to try first).
+        The follow of ``cells`` first (unless ``follow=False``: the caller saw it fail);
+        where it fails, the complete lattice search, or with ``complete=False`` a ``stuck``
+        motion (the caller has another way to try first).
         """
         fp, cs = self.fp, self.cs
         sx, sy, st = start
@@ -167,25 +172,25 @@ class ShapeMotionPlanner:
             return Motion(Status.NO_FEASIBLE_POSE, np.array([sx]), np.array([sy]),
                           np.array([0.0 if st is None else st]), reason=got)
         theta, lattice_start = got
-        res = self.follower.follow(lattice_start, cells)
-        motion = Motion(Status.REACHED, np.zeros(0), np.zeros(0), np.zeros(0),
-                        how="follow", searches=res.searches, bitmap_limited=res.bitmap_limited,
-                        expansions=res.expansions)
-        poses = res.poses
-        if res.status != Status.REACHED and not complete:
+        motion = Motion(Status.REACHED, np.zeros(0), np.zeros(0), np.zeros(0), how="follow")
+        followed, poses = False, []
+        if follow:
+            res = self.follower.follow(lattice_start, cells)
+            motion.searches, motion.bitmap_limited = res.searches, res.bitmap_limited
+            motion.expansions = res.expansions
+            followed, poses = res.status == Status.REACHED, res.poses
+        if not followed and not complete:
             motion.status, motion.reason = Status.STUCK, "the follow of the global path failed"
             motion.x, motion.y = np.array([sx]), np.array([sy])
             motion.theta = np.array([theta])
             return motion
-        if res.status != Status.REACHED:
-            found = complete_search(cs, lattice_start, cells[-1], distance)
+        if not followed:
+            found = complete_search(cs, lattice_start, cells[-1])
             motion.expansions += found.expansions
             motion.searches += 1
             if found.poses is None:
                 motion.status = Status.UNREACHABLE
-                motion.reason = (f"start and goal not connected in the configuration space at "
-                                 f"{fp.K} headings and 1/{fp.sub}-cell positions "
-                                 f"({found.expansions:,} lattice poses searched)")
+                motion.reason = _searched(fp, found)
                 motion.x, motion.y = np.array([sx]), np.array([sy])
                 motion.theta = np.array([theta])
                 return motion

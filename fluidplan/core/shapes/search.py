@@ -1,40 +1,43 @@
-"""A* over the (x, y, θ) lattice: local repairs of the seed's follow, and the complete search.
+"""Searches of the (x, y, θ) lattice: local repairs of the seed's follow, and the complete search.
 
 The seed admits its method fails in "narrow passages ... composed of continuous
 turns".  There the robot searches the lattice of poses of
 :class:`~fluidplan.core.shapes.cspace.ConfigurationSpace`:
 
 * :func:`lattice_search` -- a local A* toward a cell further along the global
-  path, inside a window and a budget of expansions (the follow's repair);
-* :func:`complete_search` -- A* from the start to the goal over the whole
-  lattice with no budget: it finds a path whenever the lattice holds one, and
-  otherwise proves there is none.  Positions where every heading is free
-  (*open*) are one state each, so open floor costs what a point robot's
-  search would; the heading is chosen when the robot leaves it.
-
-Translations cost their length, a rotation step the arc its farthest point
-travels (halved: turning on the spot is cheap); the heuristic is the
-straight-line distance, or a precomputed distance to the goal over the cells
-where the robot fits.
+  path, inside a window and a budget of expansions (the follow's repair).
+  Translations cost their length, a rotation step the arc its farthest point
+  travels (halved: turning on the spot is cheap); the heuristic is the
+  straight-line distance.
+* :func:`complete_search` -- from the start to the goal with no budget: it
+  finds a path whenever the lattice holds one, and otherwise proves there is
+  none.  It runs Dijkstra's search (scipy's, compiled) over an
+  :class:`ArcGraph`: the lattice with each position's free headings grouped
+  into arcs, one node each, so open floor costs one node per position and a
+  position by a wall a few, where one node per heading made the search of an
+  AMR on Willow Garage's map take 126-158 s (5.4M poses expanded in Python).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass
+import weakref
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
 from .cspace import ConfigurationSpace, lattice_cell
 
-__all__ = ["SEARCH_BUDGET", "SearchWindow", "lattice_search", "complete_search",
-           "SearchResult", "distance_to"]
+__all__ = ["SEARCH_BUDGET", "SearchWindow", "lattice_search",
+           "complete_search", "SearchResult", "ArcGraph", "distance_to"]
 
-#: States a local search may expand before giving up.
-SEARCH_BUDGET = 150_000
+#: States a local search may expand before giving up (about 0.25 s): where it gives up,
+#: the circumscribed disc's certificate and then the complete search take over.
+SEARCH_BUDGET = 20_000
 
 _SQ2 = math.sqrt(2.0)
 #: (dx, dy, dk, length) of each lattice move, in lattice steps.
@@ -130,140 +133,97 @@ def lattice_search(cs: ConfigurationSpace, start: tuple[int, int, int],
 
 @dataclass
 class SearchResult:
-    """What :func:`complete_search` found: the lattice poses (or ``None``) and its effort."""
+    """What :func:`complete_search` found: the lattice poses from the start (or ``None``)
+    and its effort."""
 
     poses: list[tuple[int, int, int]] | None
     expansions: int
     exhausted: bool
 
 
-#: The heading of an open state: any.
-ANY = -1
+#: The region the complete search tries first: the cells where the detour over the shortest
+#: path of cells is at most this fraction.  Then the whole lattice.
+REGION = 0.15
 
 
 def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
-                    goal_cell: tuple[int, int], distance: np.ndarray | None = None,
-                    budget: int | None = None) -> SearchResult:
-    """A* from the lattice pose ``start`` to any pose whose cell is ``goal_cell``.
+                    goal_cell: tuple[int, int]) -> SearchResult:
+    """A shortest lattice path from the pose ``start`` to any pose on ``goal_cell``.
 
-    ``distance`` (cells, ``inf`` where unreachable), if given, is a lower bound of
-    the distance to the goal from every cell and guides the search; the
-    straight line is used otherwise.  Without a ``budget`` the search ends only
-    when it reaches the goal or has expanded every lattice pose reachable from
-    the start (``exhausted``: there is no lattice path).
+    Complete at the lattice's resolution: it finds a path whenever the lattice
+    holds one and otherwise proves there is none (``exhausted``).  Dijkstra's
+    search over an :class:`ArcGraph` (compiled code), first of a region: the
+    cells ``c`` with ``d_s(c) + d_g(c) <= (1 + REGION) d_g(start)``, ``d_s`` and
+    ``d_g`` the octile distances from the start and the goal over the cells
+    where the robot fits.  Where the robot must go further round (a door it
+    passes only at headings it cannot take nearer), the whole lattice: its graph
+    is built once per configuration space and searched once per goal, from the
+    goal outward, so that every further start of the shape reads its tree.
+    Lengths count translations; turns on the spot are free in the search, and
+    the path turns the least it must before each step.  ``expansions`` counts
+    the arcs searched.
     """
-    fp = cs.fp
-    sub, kk = fp.sub, fp.K
-    rot_cost = _rotation_cost(cs)
-    gr, gc = goal_cell
-    h, w = cs.h, cs.w
-
-    def cell(ix, iy):
-        return lattice_cell(ix, iy, sub)
-
-    if distance is not None:
-        def heur(ix, iy):
-            r, c = cell(ix, iy)
-            if 0 <= r < h and 0 <= c < w:
-                return max(float(distance[r, c]) - 1.5, 0.0)
-            return math.inf
-    else:
-        def heur(ix, iy):
-            return math.hypot(gc - ix / sub, gr - iy / sub)
-
-    def is_open(ix, iy):
-        return cs.position_open(ix, iy)
-
     sx, sy, sk = start
-    s0 = (sx, sy, ANY if is_open(sx, sy) else sk)
-    cost = {s0: 0.0}
-    came: dict = {s0: None}
-    frontier = [(heur(sx, sy), 0.0, s0)]
+    # cells as the configuration space has them: a position is based in the cell it is
+    # ``(px, py) / sub`` beyond the centre of
+    r, c = sy // cs.fp.sub, sx // cs.fp.sub
+    cfree = cs.cfree
+    if not (0 <= r < cs.h and 0 <= c < cs.w and cfree[r, c]):
+        return SearchResult(None, 0, True)
+    # the positions on the goal cell are based in it or in the cells above and left of it
+    gr, gc = goal_cell
+    d_g = distance_to(cfree, [(gr - i, gc - j) for i in (0, 1) for j in (0, 1)])
+    if not np.isfinite(d_g[r, c]):
+        return SearchResult(None, 0, True)
+    region = distance_to(cfree, (r, c)) + d_g <= (1.0 + REGION) * d_g[r, c] + 6.0
+    arcs = ArcGraph.build(cs, ndimage.binary_dilation(region, iterations=2) & cfree)
+    node = arcs.arc_at(sx, sy, sk)
+    goals = arcs.nodes_on_cell(goal_cell)
     n = 0
-    found = None
-    while frontier:
-        if budget is not None and n >= budget:
-            return SearchResult(None, n, False)
-        _, g, s = heapq.heappop(frontier)
-        if g > cost[s] + 1e-12:
-            continue
-        n += 1
-        x, y, k = s
-        if cell(x, y) == (gr, gc):
-            found = s
-            break
-        # translations; from an open position the robot may leave at any heading
-        for dx, dy, step in _TRANSLATIONS:
-            nx, ny = x + dx, y + dy
-            ng = g + step / sub
-            if is_open(nx, ny):
-                cand = [(nx, ny, ANY)]
-            elif k == ANY:
-                cand = [(nx, ny, j) for j in cs.free_headings(nx, ny)]
-            elif cs.lattice_free(nx, ny, k):
-                cand = [(nx, ny, k)]
-            else:
-                continue
-            for nxt in cand:
-                if ng < cost.get(nxt, math.inf) - 1e-12:
-                    cost[nxt] = ng
-                    came[nxt] = s
-                    heapq.heappush(frontier, (ng + heur(nx, ny), ng, nxt))
-        # rotations on the spot (at an open position every heading is one state already)
-        if k != ANY:
-            for dk in (1, -1):
-                nk = (k + dk) % kk
-                if cs.lattice_free(x, y, nk):
-                    nxt = (x, y, nk)
-                    ng = g + rot_cost
-                    if ng < cost.get(nxt, math.inf) - 1e-12:
-                        cost[nxt] = ng
-                        came[nxt] = s
-                        heapq.heappush(frontier, (ng + heur(x, y), ng, nxt))
-    if found is None:
-        return SearchResult(None, n, True)
-    chain = []
-    s = found
-    while s is not None:
-        chain.append(s)
-        s = came[s]
-    chain.reverse()
-    return SearchResult(_headings_chosen(chain, sk, kk), n, False)
+    if node >= 0 and goals.size:
+        dist, pred = dijkstra(arcs.graph, directed=True, indices=node,
+                              return_predecessors=True)
+        n = int(np.isfinite(dist).sum())
+        best = int(goals[np.argmin(dist[goals])])
+        if np.isfinite(dist[best]):
+            chain = [best]
+            while chain[-1] != node:
+                chain.append(int(pred[chain[-1]]))
+            return SearchResult(arcs.poses(chain[::-1], start), n, False)
+    whole = _whole_graph(cs)
+    node = whole.arc_at(sx, sy, sk)
+    tree = whole.tree(goal_cell)
+    if node < 0 or not np.isfinite(tree.dist[node]):
+        return SearchResult(None, n + tree.size, True)
+    chain = [node]
+    while tree.pred[chain[-1]] >= 0:
+        chain.append(int(tree.pred[chain[-1]]))
+    return SearchResult(whole.poses(chain, start), n + tree.size, False)
 
 
-def _headings_chosen(chain: list[tuple[int, int, int]], start_k: int, kk: int
-                     ) -> list[tuple[int, int, int]]:
-    """Lattice poses for a chain of states: an open state keeps the heading the robot has,
-    and turns on the spot (every heading is free there) to the one the next state needs."""
-    out = []
-    k = start_k
-    for i, (x, y, sk) in enumerate(chain):
-        if sk == ANY:
-            nxt = chain[i + 1][2] if i + 1 < len(chain) else ANY
-            if nxt != ANY and nxt != k:
-                out.append((x, y, k))
-                # the shorter way round, one heading step at a time
-                step = 1 if (nxt - k) % kk <= kk // 2 else -1
-                while k != nxt:
-                    k = (k + step) % kk
-                    out.append((x, y, k))
-                continue
-            out.append((x, y, k))
-        else:
-            # a step into this state from an open one at another heading cannot happen:
-            # the turn was made on the open position before the step
-            assert sk == k or not out or (out[-1][0], out[-1][1]) == (x, y)
-            k = sk
-            out.append((x, y, k))
-    return out
+_WHOLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def distance_to(mask: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
-    """Octile distance from every cell of ``mask`` to ``cell`` through ``mask``.
+def _whole_graph(cs: ConfigurationSpace) -> ArcGraph:
+    """The :class:`ArcGraph` of the whole of ``cs``, built once."""
+    got = _WHOLE.get(cs)
+    if got is None:
+        got = _WHOLE[cs] = ArcGraph.build(cs)
+    return got
+
+
+def _in_region(pos: np.ndarray, width: int, sub: int, region: np.ndarray) -> np.ndarray:
+    """Which lattice indices ``pos`` are based in a cell of ``region``."""
+    iy, ix = np.divmod(pos, width)
+    return region[iy // sub, ix // sub]
+
+
+def distance_to(mask: np.ndarray, cell) -> np.ndarray:
+    """Octile distance from every cell of ``mask`` to ``cell`` (or the nearest of a list of
+    cells) through ``mask``.
 
     8-connected, a diagonal step only between two free side cells; ``inf``
-    where ``cell`` cannot be reached.  A lattice path's length is at least this,
-    less the rounding of its two ends to cells.
+    where no such cell can be reached (cells outside ``mask`` are not sources).
     """
     mask = np.asarray(mask, dtype=bool)
     h, w = mask.shape
@@ -283,9 +243,234 @@ def distance_to(mask: np.ndarray, cell: tuple[int, int]) -> np.ndarray:
     a, b, wt = np.concatenate(a), np.concatenate(b), np.concatenate(wt)
     graph = sp.csr_matrix((wt, (a, b)), shape=(nodes.size, nodes.size))
     out = np.full(mask.shape, np.inf)
-    r, c = cell
-    if not (0 <= r < h and 0 <= c < w and mask[r, c]):
+    cells = [cell] if isinstance(cell[0], (int, np.integer)) else list(cell)
+    src = sorted({int(idx[r, c]) for r, c in cells
+                  if 0 <= r < h and 0 <= c < w and mask[r, c]})
+    if not src:
         return out
-    dist = dijkstra(graph, directed=False, indices=int(idx[r, c]))
+    dist = dijkstra(graph, directed=False, indices=src, min_only=True)
     out.ravel()[nodes] = dist
     return out
+
+
+# -- the lattice as a graph of arcs of free headings -----------------------------------------
+
+@dataclass(frozen=True, eq=False)
+class ArcGraph:
+    """The lattice with its headings grouped into *arcs*, one graph node each.
+
+    At a lattice position the free headings form arcs: runs of consecutive
+    headings, circularly.  The robot turns on the spot from any heading of an
+    arc to any other (every heading between is free there), so one node stands
+    for the whole arc; an open position is one arc of every heading.  A
+    translation joins arc ``A`` at ``P`` to arc ``B`` at a neighbour ``Q`` when
+    some heading lies in both; two arcs of a circle meet exactly when one holds
+    the other's first heading, so each arc emits one edge per direction, to the
+    arc of the neighbour that holds its first heading.  The graph thus has the
+    lattice's connectivity exactly (the moves of :func:`lattice_search`) with one
+    node per arc instead of one per heading: 1.6M nodes for an AMR on the whole
+    of Willow Garage's map at 80 headings, against 18M free band poses.
+    """
+
+    sub: int
+    headings: int
+    width: int            #: lattice positions per row (``w * sub``)
+    height: int           #: lattice rows (``h * sub``)
+    state: np.ndarray     #: per lattice index: its node where open, -2 - its band row, or -1
+    node_pos: np.ndarray  #: lattice index ``iy * width + ix`` of each node
+    node_row: np.ndarray  #: band row of each node, -1 at an open position
+    row_first: np.ndarray  #: first node of each band row's arcs
+    row_arcs: np.ndarray  #: how many arcs each band row has
+    row_part: np.ndarray  #: each band row's row of ``labels``; -1 all headings free, -2 none
+    labels: np.ndarray    #: (partly free rows, headings) arc of each heading, -1 where blocked
+    graph: sp.csr_matrix
+    trees: dict = field(default_factory=dict)  #: goal cell -> its shortest-path tree
+
+    @classmethod
+    def build(cls, cs: ConfigurationSpace, region: np.ndarray | None = None) -> ArcGraph:
+        """The graph of the lattice positions based in the cells of ``region`` (all if None)."""
+        t = cs.tables
+        sub, kk, h, w = t.sub, t.headings, cs.h, cs.w
+        n, width = h * w, w * sub
+        # lattice index of every (phase, cell) of the tables; rows and nodes in lattice
+        # order, so that the neighbours' lookups below run through memory in order
+        cy, cx = np.divmod(np.arange(n), w)
+        phase_pos = np.concatenate([(cy * sub + py) * width + cx * sub + px
+                                    for py in range(sub) for px in range(sub)])
+        band_pos = phase_pos[t.band]
+        open_pos = phase_pos[np.flatnonzero(t.open.reshape(-1))]
+        rows = np.arange(band_pos.size)
+        if region is not None:
+            rows = rows[_in_region(band_pos, width, sub, region)]
+            open_pos = open_pos[_in_region(open_pos, width, sub, region)]
+        rows = rows[np.argsort(band_pos[rows], kind="stable")]
+        band_pos = band_pos[rows]
+        bits = t.bits[rows]
+        open_pos = np.sort(open_pos)
+        # rows free at every heading and at none, from the packed bits; the rest unpacked
+        whole, rest = divmod(kk, 8)
+        full = (bits[:, :whole] == 255).all(axis=1)
+        if rest:
+            full &= (bits[:, whole] & ((1 << rest) - 1)) == (1 << rest) - 1
+        empty = ~bits.any(axis=1)
+        part = np.flatnonzero(~full & ~empty)
+        free = np.unpackbits(bits[part], axis=1, bitorder="little", count=kk).view(bool)
+        first = free & ~np.roll(free, 1, axis=1)
+        n_first = first.sum(axis=1)
+        labels = np.cumsum(first, axis=1, dtype=np.int16)
+        labels -= 1
+        # headings before a row's first start belong to the arc that wraps round its end
+        wrap = free & (labels < 0)
+        labels[wrap] = np.broadcast_to((n_first - 1).astype(np.int16)[:, None],
+                                       labels.shape)[wrap]
+        labels[~free] = -1
+        row_part = np.where(full, -1, -2).astype(np.int64)
+        row_part[part] = np.arange(part.size)
+        row_arcs = full.astype(np.int64)
+        row_arcs[part] = n_first
+        n_lat = h * sub * width
+        n_open = open_pos.size
+        index = np.int32 if max(n_lat, band_pos.size + 2, n_open) < 2**31 - 1 else np.int64
+        state = np.full(n_lat, -1, dtype=index)
+        state[open_pos] = np.arange(n_open)
+        state[band_pos] = -2 - np.arange(band_pos.size)
+        row_first = n_open + np.cumsum(row_arcs) - row_arcs
+        # the arcs: of partly free rows in label order per row, then one per whole row
+        prow, ks = np.nonzero(first)
+        full_rows = np.flatnonzero(full)
+        arc_row = np.concatenate([part[prow], full_rows])
+        arc_k = np.concatenate([ks, np.zeros(full_rows.size, dtype=ks.dtype)])
+        arc_node = row_first[arc_row] + np.concatenate(
+            [labels[prow, ks], np.zeros(full_rows.size, np.int16)])
+        n_nodes = n_open + int(row_arcs.sum())
+        node_pos = np.empty(n_nodes, dtype=np.int64)
+        node_pos[:n_open] = open_pos
+        node_pos[arc_node] = band_pos[arc_row]
+        node_row = np.full(n_nodes, -1, dtype=np.int64)
+        node_row[arc_node] = arc_row
+        out = cls(sub=sub, headings=kk, width=width, height=h * sub, state=state,
+                  node_pos=node_pos, node_row=node_row, row_first=row_first,
+                  row_arcs=row_arcs, row_part=row_part, labels=labels,
+                  graph=sp.csr_matrix((n_nodes, n_nodes)))
+        # each node's first heading (0 for a whole circle) and its edges
+        src_node = np.arange(n_nodes)
+        src_k = np.zeros(n_nodes, dtype=np.int64)
+        src_k[arc_node] = arc_k
+        iy, ix = np.divmod(node_pos, width)
+        heads, tails, weights = [], [], []
+        for dx, dy, step in _TRANSLATIONS:
+            nx, ny = ix + dx, iy + dy
+            inside = (nx >= 0) & (nx < width) & (ny >= 0) & (ny < h * sub)
+            got = out.nodes_at(ny[inside] * width + nx[inside], src_k[inside])
+            ok = got >= 0
+            heads.append(src_node[inside][ok])
+            tails.append(got[ok])
+            weights.append(np.full(int(ok.sum()), step / sub))
+        graph = sp.csr_matrix((np.concatenate(weights),
+                               (np.concatenate(heads), np.concatenate(tails))),
+                              shape=(n_nodes, n_nodes))
+        # both ways: an edge emitted from either end (the same length, so the larger of
+        # the two entries is the edge); searched as directed, with no transpose per search
+        object.__setattr__(out, "graph", graph.maximum(graph.T.tocsr()).tocsr())
+        return out
+
+    def nodes_at(self, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The node holding heading ``k`` at each lattice index ``q``, -1 where none."""
+        st = self.state[q]
+        out = np.maximum(st, -1).astype(np.int64)
+        at = np.flatnonzero(st <= -2)
+        row = -2 - st[at].astype(np.int64)
+        part = self.row_part[row]
+        node = np.where(part == -1, self.row_first[row], -1)
+        p = np.flatnonzero(part >= 0)
+        lab = self.labels[part[p], k[at[p]]].astype(np.int64)
+        node[p] = np.where(lab >= 0, self.row_first[row[p]] + lab, -1)
+        out[at] = node
+        return out
+
+    def arc_at(self, ix: int, iy: int, k: int) -> int:
+        """The node of the pose ``(ix, iy, k)``, or -1 where it is not free."""
+        if not (0 <= ix < self.width and 0 <= iy < self.height):
+            return -1
+        return int(self.nodes_at(np.array([iy * self.width + ix]),
+                                 np.array([k % self.headings]))[0])
+
+    def holds(self, node: int, k: int) -> bool:
+        """Is heading ``k`` in the arc ``node``?"""
+        row = int(self.node_row[node])
+        if row < 0:
+            return True
+        part = int(self.row_part[row])
+        if part < 0:
+            return part == -1
+        lab = int(self.labels[part, k % self.headings])
+        return lab >= 0 and int(self.row_first[row]) + lab == node
+
+    def nodes_on_cell(self, cell: tuple[int, int]) -> np.ndarray:
+        """The nodes whose lattice position lies in ``cell`` (SPEC's rounding)."""
+        r, c = cell
+        sub, width = self.sub, self.width
+        ys = np.arange(r * sub - sub // 2, r * sub + (sub - 1) // 2 + 1)
+        xs = np.arange(c * sub - sub // 2, c * sub + (sub - 1) // 2 + 1)
+        ys = ys[(ys >= 0) & (ys < self.height)]
+        xs = xs[(xs >= 0) & (xs < width)]
+        q = (ys[:, None] * width + xs[None, :]).ravel()
+        st = self.state[q].astype(np.int64)
+        out = [st[st >= 0]]
+        for row in -2 - st[st <= -2]:
+            out.append(self.row_first[row] + np.arange(self.row_arcs[row]))
+        return np.concatenate(out)
+
+    def tree(self, goal_cell: tuple[int, int]) -> ShortestTree:
+        """Dijkstra's tree from every node on ``goal_cell`` (kept for the next start)."""
+        got = self.trees.get(goal_cell)
+        if got is None:
+            goals = self.nodes_on_cell(goal_cell)
+            if goals.size == 0:
+                dist = np.full(self.graph.shape[0], np.inf)
+                pred = np.full(self.graph.shape[0], -9999)
+            else:
+                dist, pred, _ = dijkstra(self.graph, directed=True, indices=goals,
+                                         return_predecessors=True, min_only=True)
+            if len(self.trees) >= 4:
+                self.trees.pop(next(iter(self.trees)))
+            got = self.trees[goal_cell] = ShortestTree(dist, pred,
+                                                       int(np.isfinite(dist).sum()))
+        return got
+
+    def poses(self, chain: list[int], start: tuple[int, int, int]
+              ) -> list[tuple[int, int, int]]:
+        """Lattice poses along a chain of nodes from ``start``: the robot keeps its heading
+        while the next arc holds it, and otherwise turns on the spot, one heading step at
+        a time and the shorter way within its arc, to the nearest heading both arcs hold."""
+        kk, width = self.headings, self.width
+        x, y, k = start
+        out = [(x, y, k)]
+        for a, b in zip(chain, chain[1:], strict=False):
+            if not self.holds(b, k):
+                turns = []
+                for step in (1, -1):
+                    for d in range(1, kk):
+                        if not self.holds(a, k + step * d):
+                            break
+                        if self.holds(b, k + step * d):
+                            turns.append((d, step))
+                            break
+                if not turns:  # the arcs share no heading: no edge joins them
+                    raise AssertionError("a translation between arcs with no common heading")
+                d, step = min(turns)
+                for _ in range(d):
+                    k = (k + step) % kk
+                    out.append((x, y, k))
+            y, x = divmod(int(self.node_pos[b]), width)
+            out.append((x, y, k))
+        return out
+
+
+@dataclass(frozen=True)
+class ShortestTree:
+    """Distances (lattice cells) and predecessors toward the goal from every node."""
+
+    dist: np.ndarray
+    pred: np.ndarray
+    size: int

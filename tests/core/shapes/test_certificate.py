@@ -101,8 +101,8 @@ def test_the_certificate_is_tried_before_the_complete_lattice_search(monkeypatch
     sol = solved_on(free, (16, 50), shapes=[RECT])
     calls = []
 
-    def follow_fails(self, start, cells, goal_xy, distance, complete=True):
-        calls.append(complete)
+    def follow_fails(self, start, cells, goal_xy, distance, follow=True, complete=True):
+        calls.append((follow, complete))
         return Motion(Status.STUCK if not complete else Status.UNREACHABLE,
                       np.array([start[0]]), np.array([start[1]]), np.array([0.0]),
                       reason="follow failed (test)")
@@ -110,12 +110,13 @@ def test_the_certificate_is_tried_before_the_complete_lattice_search(monkeypatch
     monkeypatch.setattr(ShapeMotionPlanner, "plan", follow_fails)
     (p,) = plan(sol, [Robot("cart", 12.0, 16.0, 0.0, RECT)])
     assert p.status is Status.REACHED and p.info["how"] == "circumscribed disc"
-    assert calls == [False]
+    assert calls == [(True, False)]
     # where the disc cannot pass (a gap narrower than it), the complete search decides
     calls.clear()
     narrow = solved_on(_two_rooms(7), (16, 50), shapes=[RECT])
     (q,) = plan(narrow, [Robot("cart", 12.0, 16.0, 0.0, RECT)])
-    assert calls == [False, True] and q.status is Status.UNREACHABLE
+    # ... without following the global path a second time
+    assert calls == [(True, False), (False, True)] and q.status is Status.UNREACHABLE
 
 
 @pytest.mark.parametrize("gap, expect", [(7, Status.UNREACHABLE), (9, Status.REACHED)])

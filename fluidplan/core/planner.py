@@ -23,9 +23,9 @@ from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.certificate import DiscCertificate
 from .shapes.cspace import ConfigurationSpace
-from .shapes.footprint import footprint_clearance
+from .shapes.footprint import footprint_clearance, inscribed_radius
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
-from .shapes.search import distance_to
+from .shapes.search import distance_to, inflation_cost
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
@@ -315,7 +315,14 @@ class Planner:
             distance = None
             if space.potential is not None:
                 distance = distance_to(space.cfree, space.potential.sinks[0].cell)
-            got = self._shaped[key] = (space, cs, ShapeMotionPlanner(cs), distance)
+            # the complete search keeps the clearance the robot's circumscribed disc would
+            # (Nav2's inflation of the centre's distance), where the space allows
+            rc = float(cs.fp.radius)
+            clearance = self._asked.for_radius(self.solution.frame, rc).clearance
+            cost = None if clearance <= 0 else inflation_cost(
+                self.solution.grid.free, inscribed_radius(cs.fp.outline), rc + clearance,
+                self.solution.frame.cell_size)
+            got = self._shaped[key] = (space, cs, ShapeMotionPlanner(cs, cost), distance)
         return got
 
     def _plan_shaped(self, robots: list[Robot]) -> list[PlannedPath]:

@@ -85,13 +85,14 @@ def motion_is_clear(free: np.ndarray, outline: np.ndarray, radius: float,
 class ShapeMotionPlanner:
     """Plans the motions of one shape on one map, given its configuration space.
 
-    ``distance`` (cells from the goal over ``cfree``, ``inf`` elsewhere) guides
-    the complete search.
+    ``cost`` (per cell, ``>= 1``; see :func:`~.search.inflation_cost`) is the
+    step cost of the complete search: a soft preference for clearance.
     """
 
-    def __init__(self, cs: ConfigurationSpace) -> None:
+    def __init__(self, cs: ConfigurationSpace, cost: np.ndarray | None = None) -> None:
         self.cs = cs
         self.fp = cs.fp
+        self.cost = cost
         self.follower = PoseFollower(cs)
 
     # -- the start --------------------------------------------------------------------
@@ -185,7 +186,7 @@ class ShapeMotionPlanner:
             motion.theta = np.array([theta])
             return motion
         if not followed:
-            found = complete_search(cs, lattice_start, cells[-1])
+            found = complete_search(cs, lattice_start, cells[-1], self.cost)
             motion.expansions += found.expansions
             motion.searches += 1
             if found.poses is None:

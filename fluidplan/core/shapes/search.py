@@ -30,10 +30,10 @@ import scipy.sparse as sp
 from scipy import ndimage
 from scipy.sparse.csgraph import dijkstra
 
-from .cspace import ConfigurationSpace, lattice_cell
+from .cspace import ConfigurationSpace, centre_distance, lattice_cell
 
 __all__ = ["SEARCH_BUDGET", "SearchWindow", "lattice_search",
-           "complete_search", "SearchResult", "ArcGraph", "distance_to"]
+           "complete_search", "SearchResult", "ArcGraph", "distance_to", "inflation_cost"]
 
 #: States a local search may expand before giving up (about 0.25 s): where it gives up,
 #: the circumscribed disc's certificate and then the complete search take over.
@@ -147,7 +147,8 @@ REGION = 0.15
 
 
 def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
-                    goal_cell: tuple[int, int]) -> SearchResult:
+                    goal_cell: tuple[int, int], cost: np.ndarray | None = None
+                    ) -> SearchResult:
     """A shortest lattice path from the pose ``start`` to any pose on ``goal_cell``.
 
     Complete at the lattice's resolution: it finds a path whenever the lattice
@@ -159,9 +160,11 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
     passes only at headings it cannot take nearer), the whole lattice: its graph
     is built once per configuration space and searched once per goal, from the
     goal outward, so that every further start of the shape reads its tree.
-    Lengths count translations; turns on the spot are free in the search, and
-    the path turns the least it must before each step.  ``expansions`` counts
-    the arcs searched.
+    A step costs its length times the mean ``cost`` (``>= 1``, per cell; 1
+    where None) of the cells the two positions are based in: a preference, as
+    an inflation layer's, that never makes a path fail.  Turns on the spot are
+    free in the search, and the path turns the least it must before each step.
+    ``expansions`` counts the arcs searched.
     """
     sx, sy, sk = start
     # cells as the configuration space has them: a position is based in the cell it is
@@ -176,7 +179,7 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
     if not np.isfinite(d_g[r, c]):
         return SearchResult(None, 0, True)
     region = distance_to(cfree, (r, c)) + d_g <= (1.0 + REGION) * d_g[r, c] + 6.0
-    arcs = ArcGraph.build(cs, ndimage.binary_dilation(region, iterations=2) & cfree)
+    arcs = ArcGraph.build(cs, ndimage.binary_dilation(region, iterations=2) & cfree, cost)
     node = arcs.arc_at(sx, sy, sk)
     goals = arcs.nodes_on_cell(goal_cell)
     n = 0
@@ -190,7 +193,7 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
             while chain[-1] != node:
                 chain.append(int(pred[chain[-1]]))
             return SearchResult(arcs.poses(chain[::-1], start), n, False)
-    whole = _whole_graph(cs)
+    whole = _whole_graph(cs, cost)
     node = whole.arc_at(sx, sy, sk)
     tree = whole.tree(goal_cell)
     if node < 0 or not np.isfinite(tree.dist[node]):
@@ -204,12 +207,29 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
 _WHOLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _whole_graph(cs: ConfigurationSpace) -> ArcGraph:
-    """The :class:`ArcGraph` of the whole of ``cs``, built once."""
+def _whole_graph(cs: ConfigurationSpace, cost: np.ndarray | None) -> ArcGraph:
+    """The :class:`ArcGraph` of the whole of ``cs`` for the step ``cost``, built once."""
     got = _WHOLE.get(cs)
-    if got is None:
-        got = _WHOLE[cs] = ArcGraph.build(cs)
+    if got is None or got.cost is not cost:
+        got = _WHOLE[cs] = ArcGraph.build(cs, None, cost)
     return got
+
+
+def inflation_cost(free: np.ndarray, inscribed: float, reach: float, per_cell: float
+                   ) -> np.ndarray | None:
+    """Nav2's inflation, as a step cost per cell: ``1 + 4.03 exp(-k (d - r))`` where the
+    distance ``d`` from the cell's centre to the nearest wall square is below ``reach``
+    (cells), ``r`` the footprint's inscribed radius and ``k = 3 / m`` (``per_cell``
+    metres a cell); 1 beyond.  That is NavFn's step cost (neutral 50 plus 0.8 of the
+    costmap's ``252 exp(-k (d - r))``) over its neutral cost.  None where ``reach``
+    asks for nothing beyond the inscribed radius.
+    """
+    if reach <= inscribed:
+        return None
+    d = np.maximum(centre_distance(free) - 0.5, 0.0)
+    k = 3.0 * per_cell
+    return np.where(d < reach, 1.0 + 0.8 * 252.0 / 50.0 * np.exp(-k * np.maximum(d - inscribed,
+                                                                                0.0)), 1.0)
 
 
 def _in_region(pos: np.ndarray, width: int, sub: int, region: np.ndarray) -> np.ndarray:
@@ -284,11 +304,14 @@ class ArcGraph:
     row_part: np.ndarray  #: each band row's row of ``labels``; -1 all headings free, -2 none
     labels: np.ndarray    #: (partly free rows, headings) arc of each heading, -1 where blocked
     graph: sp.csr_matrix
+    cost: np.ndarray | None = None  #: the per-cell step cost the graph was built with
     trees: dict = field(default_factory=dict)  #: goal cell -> its shortest-path tree
 
     @classmethod
-    def build(cls, cs: ConfigurationSpace, region: np.ndarray | None = None) -> ArcGraph:
-        """The graph of the lattice positions based in the cells of ``region`` (all if None)."""
+    def build(cls, cs: ConfigurationSpace, region: np.ndarray | None = None,
+              cost: np.ndarray | None = None) -> ArcGraph:
+        """The graph of the lattice positions based in the cells of ``region`` (all if None);
+        a step costs its length times the mean ``cost`` of its two positions' cells."""
         t = cs.tables
         sub, kk, h, w = t.sub, t.headings, cs.h, cs.w
         n, width = h * w, w * sub
@@ -351,25 +374,28 @@ class ArcGraph:
         out = cls(sub=sub, headings=kk, width=width, height=h * sub, state=state,
                   node_pos=node_pos, node_row=node_row, row_first=row_first,
                   row_arcs=row_arcs, row_part=row_part, labels=labels,
-                  graph=sp.csr_matrix((n_nodes, n_nodes)))
+                  graph=sp.csr_matrix((n_nodes, n_nodes)), cost=cost)
         # each node's first heading (0 for a whole circle) and its edges
         src_node = np.arange(n_nodes)
         src_k = np.zeros(n_nodes, dtype=np.int64)
         src_k[arc_node] = arc_k
         iy, ix = np.divmod(node_pos, width)
+        node_cost = None if cost is None else cost[iy // sub, ix // sub]
         heads, tails, weights = [], [], []
         for dx, dy, step in _TRANSLATIONS:
             nx, ny = ix + dx, iy + dy
             inside = (nx >= 0) & (nx < width) & (ny >= 0) & (ny < h * sub)
             got = out.nodes_at(ny[inside] * width + nx[inside], src_k[inside])
             ok = got >= 0
-            heads.append(src_node[inside][ok])
-            tails.append(got[ok])
-            weights.append(np.full(int(ok.sum()), step / sub))
+            a, b = src_node[inside][ok], got[ok]
+            heads.append(a)
+            tails.append(b)
+            weights.append(np.full(a.size, step / sub) if node_cost is None else
+                           step / sub * 0.5 * (node_cost[a] + node_cost[b]))
         graph = sp.csr_matrix((np.concatenate(weights),
                                (np.concatenate(heads), np.concatenate(tails))),
                               shape=(n_nodes, n_nodes))
-        # both ways: an edge emitted from either end (the same length, so the larger of
+        # both ways: an edge emitted from either end (the same weight, so the larger of
         # the two entries is the edge); searched as directed, with no transpose per search
         object.__setattr__(out, "graph", graph.maximum(graph.T.tocsr()).tocsr())
         return out

@@ -156,3 +156,38 @@ def test_a_region_holds_the_positions_based_in_its_cells():
         x, y = q % part.width, q // part.width
         k = next(k for k in range(cs.fp.K) if part.holds(node, k))
         assert whole.arc_at(x, y, k) >= 0 and part.arc_at(x, y, k) == node
+
+
+def _centre_clearance(free: np.ndarray, poses, sub: int) -> np.ndarray:
+    """Brute force: each pose's centre to the nearest blocked closed square."""
+    br, bc = np.nonzero(~free)
+    out = []
+    for x, y, _ in poses:
+        px, py = x / sub, y / sub
+        dx = np.maximum(np.abs(px - bc) - 0.5, 0.0)
+        dy = np.maximum(np.abs(py - br) - 0.5, 0.0)
+        out.append(np.hypot(dx, dy).min())
+    return np.array(out)
+
+
+def test_an_inflation_cost_keeps_the_search_off_the_walls_where_the_room_allows():
+    free = np.zeros((40, 60), bool)
+    free[1:39, 1:59] = True
+    free[:26, 28:33] = False  # a wall hanging from the top, its end at row 25
+    cs = ConfigurationSpace(free, Shape("rectangle", length=4, width=2))
+    sub = cs.fp.sub
+    start, goal = (6 * sub, 6 * sub, 0), (6, 54)
+    plain = complete_search(cs, start, goal)
+    cost = search.inflation_cost(free, 1.0, 8.0, 0.1)
+    kept = complete_search(cs, start, goal, cost)
+    assert plain.poses is not None and kept.poses is not None
+    a = assert_lattice_path(cs, plain.poses, start, goal)
+    b = assert_lattice_path(cs, kept.poses, start, goal)
+    near_a = _centre_clearance(free, plain.poses, sub)
+    near_b = _centre_clearance(free, kept.poses, sub)
+    # round the wall's end, the shortest path hugs it; the inflated one keeps off it
+    assert np.median(near_b) >= np.median(near_a) + 1.0
+    assert near_b.min() > near_a.min()
+    assert b <= 1.3 * a
+    # where it asks for nothing beyond the inscribed radius, there is no cost
+    assert search.inflation_cost(free, 3.0, 2.0, 0.1) is None

@@ -28,7 +28,7 @@ from .core.problem import Endpoint, PlannerOptions, Problem, Robot, SolverOption
 from .core.shapes.certificate import DiscCertificate
 from .core.shapes.cspace import ConfigurationSpace
 from .core.shapes.motion import ShapeMotionPlanner
-from .core.shapes.search import distance_to
+from .core.shapes.search import goal_distance
 from .core.shapes.shape import Shape
 from .core.solution import Solution
 from .core.solution import solve as _solve
@@ -133,9 +133,11 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     goal_cell = goal.cell
     if key not in spaces:
         cs = ConfigurationSpace(free, robot.shape)
-        ok = not cs.too_big and cs.cfree[goal_cell]
+        # the positions on the goal cell are based in it or the cells above and left of it
+        gr, gc = goal_cell
+        ok = not cs.too_big and bool(cs.cfree[max(gr - 1, 0):gr + 1, max(gc - 1, 0):gc + 1].any())
         spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None,
-                       distance_to(cs.cfree, goal_cell) if ok else None)
+                       goal_distance(cs.cfree, goal_cell) if ok else None)
     cs, motions, distance = spaces[key]
     if cs.too_big:
         return (Status.UNREACHABLE, "the robot is wider than the map in every direction",

@@ -25,7 +25,7 @@ from .shapes.certificate import DiscCertificate
 from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance, inscribed_radius
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
-from .shapes.search import distance_to, inflation_cost
+from .shapes.search import goal_distance, inflation_cost
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
@@ -312,9 +312,7 @@ class Planner:
             space = self.solution.space(robot.shape)
             cs = ConfigurationSpace(self.solution.grid.free, robot.shape, tables=space.tables,
                                     cfree=space.cfree)
-            distance = None
-            if space.potential is not None:
-                distance = distance_to(space.cfree, space.potential.sinks[0].cell)
+            distance = goal_distance(space.cfree, self.solution.point.sinks[0].cell)
             # the complete search keeps the clearance the robot's circumscribed disc would
             # (Nav2's inflation of the centre's distance), where the space allows
             rc = float(cs.fp.radius)
@@ -342,7 +340,19 @@ class Planner:
                                        "no collision-free heading at the start"))
                 continue
             if cpot is None or not np.isfinite(cpot.phi[r, c]):
+                # the potential's cells are 4-connected; the lattice's diagonal moves may
+                # still cross a corner between two regions of it, so the search decides
+                # wherever the corner-crossing distance joins start and goal
                 cert = self._disc_certificate(rb, cs.fp, time.perf_counter() - tr)
+                if cert is None and np.isfinite(distance[r, c]) and cpot is not None:
+                    sink = cpot.sinks[0]
+                    res = motions.plan((rb.x, rb.y, rb.theta), [sink.cell], (sink.x, sink.y),
+                                       follow=False)
+                    out.append(self._shaped_motion(rb, cs, res, {
+                        "searches": res.searches, "bitmap_limited": 0,
+                        "expansions": res.expansions, "headings": cs.fp.K, "how": res.how},
+                        tr))
+                    continue
                 out.append(cert if cert is not None else
                            failed_path(rb, Status.UNREACHABLE, "shaped",
                                        space.reason or NOT_CONNECTED))
@@ -355,7 +365,7 @@ class Planner:
             seq = [(int(v // field.w), int(v % field.w)) for v in cells[0]]
             sink = cpot.sinks[0]
             pose = (rb.x, rb.y, rb.theta)
-            res = motions.plan(pose, seq, (sink.x, sink.y), distance, complete=False)
+            res = motions.plan(pose, seq, (sink.x, sink.y), complete=False)
             info = {"searches": res.searches, "bitmap_limited": res.bitmap_limited,
                     "expansions": res.expansions, "headings": cs.fp.K, "how": res.how}
             if res.status != Status.REACHED:
@@ -367,26 +377,29 @@ class Planner:
                     cert.info = {**info, **cert.info}
                     out.append(cert)
                     continue
-                res = motions.plan(pose, seq, (sink.x, sink.y), distance, follow=False)
+                res = motions.plan(pose, seq, (sink.x, sink.y), follow=False)
                 info.update(searches=info["searches"] + res.searches,
                             expansions=info["expansions"] + res.expansions, how=res.how)
-            if res.status != Status.REACHED:
-                p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
-                p.theta = res.theta
-                p.fallbacks = res.searches
-                p.info.update(info)
-                out.append(p)
-                continue
-            x, y, th = res.x, res.y, res.theta
-            if self.options.spacing:
-                x, y, th = resample_poses(x, y, th, self.options.spacing, cs.fp.radius)
-            p = self._shaped_path(rb, cs.fp, x, y, th, time.perf_counter() - tr, res.searches)
-            p.info.update(info)
-            out.append(p)
+            out.append(self._shaped_motion(rb, cs, res, info, tr))
         for p in out:
             p.info.setdefault("shape_seconds", time.perf_counter() - t0)
         return out
 
+
+    def _shaped_motion(self, rb: Robot, cs, res, info: dict, t0: float) -> PlannedPath:
+        """The path of a shaped robot's motion, reached or not, with how it was planned."""
+        if res.status != Status.REACHED:
+            p = failed_path(rb, res.status, "shaped", res.reason, res.x, res.y)
+            p.theta = res.theta
+            p.fallbacks = res.searches
+            p.info.update(info)
+            return p
+        x, y, th = res.x, res.y, res.theta
+        if self.options.spacing:
+            x, y, th = resample_poses(x, y, th, self.options.spacing, cs.fp.radius)
+        p = self._shaped_path(rb, cs.fp, x, y, th, time.perf_counter() - t0, res.searches)
+        p.info.update(info)
+        return p
 
     def _disc_certificate(self, rb: Robot, fp, seconds: float) -> PlannedPath | None:
         """The robot on its circumscribed disc's path (:mod:`.shapes.certificate`), or None

@@ -147,8 +147,9 @@ class ShapeMotionPlanner:
         got = self.start_pose(sx, sy, st, (float(goal_cell[1]), float(goal_cell[0])))
         if isinstance(got, str):
             return Status.NO_FEASIBLE_POSE, got
-        if distance is not None and not np.isfinite(distance[lattice_cell(*got[1][:2],
-                                                                          self.fp.sub)]):
+        ix, iy = got[1][:2]
+        if distance is not None and not np.isfinite(distance[iy // self.fp.sub,
+                                                             ix // self.fp.sub]):
             return Status.UNREACHABLE, NOT_CONNECTED
         found = complete_search(self.cs, got[1], goal_cell)
         if found.poses is None:
@@ -157,8 +158,8 @@ class ShapeMotionPlanner:
 
     # -- the whole motion ---------------------------------------------------------------
     def plan(self, start: tuple[float, float, float | None], cells: list[tuple[int, int]],
-             goal_xy: tuple[float, float], distance: np.ndarray | None, *,
-             follow: bool = True, complete: bool = True) -> Motion:
+             goal_xy: tuple[float, float], *, follow: bool = True, complete: bool = True
+             ) -> Motion:
         """Poses from ``start`` to the goal: ``cells`` is the global path (goal cell last).
 
         The follow of ``cells`` first (unless ``follow=False``: the caller saw it fail);

@@ -33,7 +33,8 @@ from scipy.sparse.csgraph import dijkstra
 from .cspace import ConfigurationSpace, centre_distance, lattice_cell
 
 __all__ = ["SEARCH_BUDGET", "SearchWindow", "lattice_search",
-           "complete_search", "SearchResult", "ArcGraph", "distance_to", "inflation_cost"]
+           "complete_search", "SearchResult", "ArcGraph", "distance_to", "goal_distance",
+           "inflation_cost"]
 
 #: States a local search may expand before giving up (about 0.25 s): where it gives up,
 #: the circumscribed disc's certificate and then the complete search take over.
@@ -173,12 +174,11 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
     cfree = cs.cfree
     if not (0 <= r < cs.h and 0 <= c < cs.w and cfree[r, c]):
         return SearchResult(None, 0, True)
-    # the positions on the goal cell are based in it or in the cells above and left of it
-    gr, gc = goal_cell
-    d_g = distance_to(cfree, [(gr - i, gc - j) for i in (0, 1) for j in (0, 1)])
+    d_g = goal_distance(cfree, goal_cell)
     if not np.isfinite(d_g[r, c]):
         return SearchResult(None, 0, True)
-    region = distance_to(cfree, (r, c)) + d_g <= (1.0 + REGION) * d_g[r, c] + 6.0
+    region = (distance_to(cfree, (r, c), corners=True) + d_g
+              <= (1.0 + REGION) * d_g[r, c] + 6.0)
     arcs = ArcGraph.build(cs, ndimage.binary_dilation(region, iterations=2) & cfree, cost)
     node = arcs.arc_at(sx, sy, sk)
     goals = arcs.nodes_on_cell(goal_cell)
@@ -232,18 +232,28 @@ def inflation_cost(free: np.ndarray, inscribed: float, reach: float, per_cell: f
                                                                                 0.0)), 1.0)
 
 
+def goal_distance(cfree: np.ndarray, goal_cell: tuple[int, int]) -> np.ndarray:
+    """Octile distance over ``cfree`` to the cells the positions on ``goal_cell`` are based in
+    (it and the cells above and left of it), crossing corners as the lattice's diagonal
+    moves do: where it is ``inf`` at a position's base cell, no lattice path joins them."""
+    gr, gc = goal_cell
+    return distance_to(cfree, [(gr - i, gc - j) for i in (0, 1) for j in (0, 1)], corners=True)
+
+
 def _in_region(pos: np.ndarray, width: int, sub: int, region: np.ndarray) -> np.ndarray:
     """Which lattice indices ``pos`` are based in a cell of ``region``."""
     iy, ix = np.divmod(pos, width)
     return region[iy // sub, ix // sub]
 
 
-def distance_to(mask: np.ndarray, cell) -> np.ndarray:
+def distance_to(mask: np.ndarray, cell, *, corners: bool = False) -> np.ndarray:
     """Octile distance from every cell of ``mask`` to ``cell`` (or the nearest of a list of
     cells) through ``mask``.
 
-    8-connected, a diagonal step only between two free side cells; ``inf``
-    where no such cell can be reached (cells outside ``mask`` are not sources).
+    8-connected, a diagonal step only between two free side cells unless
+    ``corners`` (as the lattice's diagonal moves, which may cross a corner
+    between two cells the robot fits in at no position); ``inf`` where no such
+    cell can be reached (cells outside ``mask`` are not sources).
     """
     mask = np.asarray(mask, dtype=bool)
     h, w = mask.shape
@@ -254,7 +264,7 @@ def distance_to(mask: np.ndarray, cell) -> np.ndarray:
     pad = np.pad(mask, 1)
     for dr, dc in ((0, 1), (1, 0), (1, 1), (1, -1)):
         ok = mask & pad[1 + dr:1 + dr + h, 1 + dc:1 + dc + w]
-        if dr and dc:
+        if dr and dc and not corners:
             ok &= pad[1 + dr:1 + dr + h, 1:1 + w] & pad[1:1 + h, 1 + dc:1 + dc + w]
         rr, cc = np.nonzero(ok)
         a.append(idx[rr, cc])

@@ -82,7 +82,7 @@ def test_the_planner_falls_back_on_the_certificate_where_the_lattice_fails(monke
     free = _two_rooms(9)
     sol = solved_on(free, (16, 50), shapes=[RECT])
 
-    def lattice_gives_up(self, start, cells, goal_xy, distance, complete=True):
+    def lattice_gives_up(self, start, cells, goal_xy, follow=True, complete=True):
         return Motion(Status.UNREACHABLE, np.array([start[0]]), np.array([start[1]]),
                       np.array([0.0]), reason="lattice gave up (test)")
 
@@ -101,7 +101,7 @@ def test_the_certificate_is_tried_before_the_complete_lattice_search(monkeypatch
     sol = solved_on(free, (16, 50), shapes=[RECT])
     calls = []
 
-    def follow_fails(self, start, cells, goal_xy, distance, follow=True, complete=True):
+    def follow_fails(self, start, cells, goal_xy, follow=True, complete=True):
         calls.append((follow, complete))
         return Motion(Status.STUCK if not complete else Status.UNREACHABLE,
                       np.array([start[0]]), np.array([start[1]]), np.array([0.0]),
@@ -130,3 +130,26 @@ def test_check_agrees_with_the_certificate(monkeypatch, gap, expect):
                                     Endpoint(50.0, 16.0, -1.0), {})
     assert status is expect
     assert ("circumscribed disc" in how) == (expect is Status.REACHED)
+
+
+def test_where_the_potential_does_not_join_start_and_goal_the_lattice_search_still_may(
+        monkeypatch):
+    """The shape's potential lives on 4-connected cells; the lattice's diagonal moves may
+    cross a corner between two of its regions.  So a start the potential does not reach,
+    which the disc cannot certify, goes to the complete search before it is unreachable."""
+    from fluidplan.core.planner import Planner
+
+    free = _two_rooms(9)
+    sol = solved_on(free, (16, 50), shapes=[RECT])
+    space = sol.space(RECT)
+    space.potential.phi[:, :31] = np.inf  # as if the left room were another region of it
+    monkeypatch.setattr(Planner, "_disc_certificate", lambda self, rb, fp, seconds: None)
+    (p,) = Planner(sol).plan([Robot("cart", 12.0, 16.0, 0.0, RECT)])
+    assert p.status is Status.REACHED and p.info["how"] == "search"
+    assert check_motion(~free, RECT.outline(), p.x, p.y, p.theta) == []
+    # where not even corners join them, it is unreachable without a search
+    walled = free.copy()
+    walled[:, 31:34] = False
+    sol = solved_on(walled, (16, 50), shapes=[RECT])
+    (q,) = Planner(sol).plan([Robot("cart", 12.0, 16.0, 0.0, RECT)])
+    assert q.status is Status.UNREACHABLE and q.info.get("how") != "search"

@@ -398,13 +398,15 @@ class ArcGraph:
             got = out.nodes_at(ny[inside] * width + nx[inside], src_k[inside])
             ok = got >= 0
             a, b = src_node[inside][ok], got[ok]
-            heads.append(a)
-            tails.append(b)
+            heads.append(a.astype(index))
+            tails.append(b.astype(index))
             weights.append(np.full(a.size, step / sub) if node_cost is None else
                            step / sub * 0.5 * (node_cost[a] + node_cost[b]))
+        del src_node, src_k, iy, ix
         graph = sp.csr_matrix((np.concatenate(weights),
                                (np.concatenate(heads), np.concatenate(tails))),
                               shape=(n_nodes, n_nodes))
+        del heads, tails, weights
         # both ways: an edge emitted from either end (the same weight, so the larger of
         # the two entries is the edge); searched as directed, with no transpose per search
         object.__setattr__(out, "graph", graph.maximum(graph.T.tocsr()).tocsr())

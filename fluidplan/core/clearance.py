@@ -77,7 +77,7 @@ from scipy.spatial import cKDTree
 
 from .collision import EPS, RowTables, blocked_features, segments_valid
 
-__all__ = ["ClearanceMap", "distance_field"]
+__all__ = ["ClearanceMap", "distance_field", "lattice_field"]
 
 #: Segments are cut into pieces of at most this many cells before bisection starts.
 _FIRST_PIECE = 8.0
@@ -138,6 +138,27 @@ def distance_field(free: np.ndarray) -> np.ndarray:
                     free.shape)
 
 
+def lattice_field(free: np.ndarray) -> np.ndarray:
+    """Exact clearance of every point of the half-cell lattice of the map (cells).
+
+    Returns
+    -------
+    ndarray of float64, shape (2H + 1, 2W + 1)
+        Element ``(i, j)`` is the point ``(x, y) = (j/2 - 1/2, i/2 - 1/2)``: the cell
+        centres at odd ``(i, j)`` (``distance_field`` is ``[1::2, 1::2]``), the square
+        corners at even ``(i, j)``, the edge midpoints between.  One distance transform
+        (exact at lattice points, see the module notes).
+    """
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    ft = _feature_transform(blocked_features(free, with_chebyshev=False).features)
+    # point (i, j) here is lattice point (i + 2, j + 2) of blocked_features (a one-cell ring)
+    d2 = _lattice_sq(ft, slice(2, 2 * h + 3), slice(2, 2 * w + 3))
+    out = np.sqrt(d2, dtype=np.float64)
+    out *= 0.5
+    return out
+
+
 def _as_float(*arrays):
     return [np.atleast_1d(np.asarray(a, dtype=np.float64)).ravel() for a in arrays]
 
@@ -196,6 +217,13 @@ class ClearanceMap:
         left = bp[ci, cj] + bp[ci + 1, cj]                # ... in the left column
         self._outward = np.column_stack([np.where(left > 0, 1.0, -1.0),
                                          np.where(up > 0, 1.0, -1.0)]) * np.sqrt(0.5)
+
+    def lattice(self, ring: int = 0) -> np.ndarray:
+        """The clearance of the half-cell lattice points (float32: to about ``1e-6``
+        relative), as :func:`lattice_field` lays them out, with ``ring`` (0 or 1) more
+        points all round (off the map: 0)."""
+        h, w = self.shape
+        return self._lattice[2 - ring:2 * h + 3 + ring, 2 - ring:2 * w + 3 + ring]
 
     def convex_corners(self, x, y, radius: float, k: int = 4):
         """The up to ``k`` convex corners within ``radius`` of each point ``(x, y)``.

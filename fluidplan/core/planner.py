@@ -30,6 +30,7 @@ from .solution import Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
+    DiscRoute,
     Keep,
     centre,
     disc_moves,
@@ -77,6 +78,7 @@ class Planner:
         self.speed = speed or SpeedOptions()
         self._fields: dict[int, DescentField] = {}
         self._routes: dict[int, np.ndarray] = {}
+        self._disc_routes: dict[tuple[int, float], DiscRoute] = {}
         self._shaped: dict[tuple, tuple] = {}
         self._cmap: ClearanceMap | None = None
         self._certificates: dict[float, DiscCertificate] = {}
@@ -106,6 +108,18 @@ class Planner:
             cost = route_costs(clearance, radius, self.options.clearance)
             got, _ = route_successor(field.solved, potential.goal_cells, cost, move_ok)
             self._routes[id(potential)] = got
+        return got
+
+    def disc_route(self, potential: Potential, radius: float) -> DiscRoute:
+        """The routes of a disc of ``radius`` (cells) to ``potential``'s sinks, over the cell
+        centres and the gate points of the half-cell lattice (:class:`~.tracing.DiscRoute`),
+        preferring the planner's clearance beyond the radius."""
+        key = (id(potential), float(radius))
+        got = self._disc_routes.get(key)
+        if got is None:
+            got = self._disc_routes[key] = DiscRoute(
+                self.clearance_map, self.field(potential).solved, potential.goal_cells, radius,
+                self.options.clearance)
         return got
 
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
@@ -190,6 +204,7 @@ class Planner:
         w = field.w
         tb = time.perf_counter()
         steps_cap = opts.max_steps or 4 * int(field.solved.sum()) + 16
+        unrouted = False          # a disc's route: a start without one has no way that fits
         if method == "streamline":
             sxy = np.array([[rb.x, rb.y] for rb in robots], dtype=np.float64)
             traced = walk_streamlines(field, sxy, 2 * steps_cap)
@@ -197,6 +212,11 @@ class Planner:
             ys = [t[1] for t in traced]
             fb = [t[2] for t in traced]
             ok = [t[3] for t in traced]
+        elif method == "shortest" and radius > 0:
+            xs, ys, ok = self.disc_route(potential, radius).walk([rb.x for rb in robots],
+                                                                 [rb.y for rb in robots])
+            fb = [0] * len(robots)
+            unrouted = True
         else:
             cells = np.array([rb.cell[0] * w + rb.cell[1] for rb in robots], dtype=np.int64)
             route = (self.route(potential, self.clearance_map.field, radius,
@@ -225,6 +245,12 @@ class Planner:
         out: list[PlannedPath | None] = [None] * len(robots)
         done = []
         for j, rb in enumerate(robots):
+            if not ok[j] and unrouted:
+                # a disc route holds every way that keeps the radius: none from this start
+                out[j] = failed_path(rb, Status.UNREACHABLE, method,
+                                     f"no way from the start to the goal keeps the disc's "
+                                     f"radius {radius:g} cells from the walls")
+                continue
             if not ok[j]:
                 out[j] = failed_path(rb, Status.STUCK, method,
                                      f"the descent stopped short of the goal after "

@@ -1,8 +1,10 @@
 """A solution: every potential the planner needs for one map and goal, solved once.
 
 The point-robot potential is solved on the cells where a point robot fits:
-every free cell, or, for robots of a radius ``R``, the cells whose centre is
-more than ``R`` from every wall (a disc's configuration space).  Each robot
+every free cell, or, for robots of a radius ``R``, the cells that hold a point
+of the half-cell lattice more than ``R`` from every wall (a disc's
+configuration space, :func:`disc_space`: the centre, or a corner or edge
+midpoint of the cell where a passage is too narrow for its centres).  Each robot
 shape gets its own potential, solved on its configuration space (the cells
 where it fits in some heading, DESIGN-NOTES §5; a circle is a disc), so the
 flow never leads it into a gap it cannot pass.  All of them are stages of
@@ -17,14 +19,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..errors import ModelError
-from .clearance import distance_field
+from .clearance import lattice_field
 from .grid import Frame, OccupancyGrid
 from .potential import Potential, solve_potential
 from .problem import Problem, SolverOptions
 from .shapes.cspace import ConfigurationSpace, CspaceTables
 from .shapes.shape import Shape
 
-__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space"]
+__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space", "centre_space"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -71,10 +73,38 @@ class Solution:
         return self.shapes.get(shape.key)
 
 
-def disc_space(clearance: np.ndarray, radius: float) -> np.ndarray:
-    """The cells where a disc of ``radius`` fits: centre clearance more than the radius
-    (touching a wall counts as meeting it, as for every pose)."""
-    return clearance > radius
+#: How much more than the radius a gate point keeps (cells): the tightening's margin, so that
+#: a path through it survives paths.csv's rounding (:data:`.tracing.tighten.MARGIN`).
+GATE_MARGIN = 2e-3
+
+
+def disc_space(lattice: np.ndarray, radius: float) -> np.ndarray:
+    """The cells where a disc of ``radius`` fits, from the exact clearance of the half-cell
+    lattice (:func:`~.clearance.lattice_field`).
+
+    A cell is in when its centre keeps more than the radius (touching a wall counts as
+    meeting it, as for every pose), or when a point of its boundary on the lattice (a
+    corner or an edge midpoint) keeps more than the radius plus :data:`GATE_MARGIN`.  The
+    second kind are *gates*: a passage the exact disc passes with less than a cell to
+    spare may hold no cell centre that keeps the radius on its way through, but its
+    narrowest point, the midpoint of the two nearest points of the walls on either side
+    (corners or feet of perpendiculars, on the lattice), is a lattice point.  Without
+    gates such a passage is closed to the disc's potential, and the disc goes the long
+    way round or is told the goal is unreachable.
+    """
+    h, w = (lattice.shape[0] - 1) // 2, (lattice.shape[1] - 1) // 2
+    out = lattice[1::2, 1::2] > radius
+    need = radius + GATE_MARGIN
+    for di in range(3):
+        for dj in range(3):
+            if (di, dj) != (1, 1):
+                out |= lattice[di:di + 2 * h:2, dj:dj + 2 * w:2] > need
+    return out
+
+
+def centre_space(lattice: np.ndarray, radius: float) -> np.ndarray:
+    """The cells whose centre keeps more than ``radius``: where a disc may start or end."""
+    return lattice[1::2, 1::2] > radius
 
 
 def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
@@ -82,18 +112,21 @@ def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
                 clearance: np.ndarray | None = None) -> ShapeSpace:
     """The configuration space of ``shape`` on the map ``grid``, and its potential.
 
-    A circle's space is a disc's (from ``clearance``, the exact clearance of
-    every cell centre); other shapes get their pose lattice's tables.
+    A circle's space is a disc's (from ``clearance``, the exact clearance of the
+    half-cell lattice, :func:`~.clearance.lattice_field`); other shapes get their pose
+    lattice's tables.
     """
+    ends = None
     if shape.kind == "circle":
-        cfree = disc_space(distance_field(grid.free) if clearance is None else clearance,
-                           shape.radius)
+        lat = lattice_field(grid.free) if clearance is None else clearance
+        cfree = disc_space(lat, shape.radius)
+        ends = centre_space(lat, shape.radius)
         tables = None
     else:
         cs = ConfigurationSpace(grid.free, shape)
         cfree = cs.cfree
         tables = None if cs.too_big else cs.tables
-    sinks = tuple(s for s in point.sinks if cfree[s.cell])
+    sinks = tuple(s for s in point.sinks if (cfree if ends is None else ends)[s.cell])
     if not sinks:
         return ShapeSpace(shape, cfree, None, "the robot fits in no heading at the goal", tables)
     problem = Problem(grid=grid.with_free(cfree), frame=point.frame, sinks=sinks,
@@ -114,11 +147,12 @@ def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=Non
     wanted = [r.shape for r in problem.robots if r.shape is not None] + list(shapes)
     clearance = None
     if problem.robot_radius > 0 or any(s.kind == "circle" for s in wanted):
-        clearance = distance_field(grid.free)
+        clearance = lattice_field(grid.free)
     point_problem = problem
     if problem.robot_radius > 0:
         cfree = disc_space(clearance, problem.robot_radius)
-        off = [s for s in problem.sinks if not cfree[s.cell]]
+        ends = centre_space(clearance, problem.robot_radius)
+        off = [s for s in problem.sinks if not ends[s.cell]]
         if off:
             raise ModelError(f"the goal is closer than the robot radius to a wall: a disc of "
                              f"radius {problem.robot_radius:g} cells does not fit there",

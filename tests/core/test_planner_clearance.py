@@ -165,3 +165,56 @@ def test_every_reached_path_keeps_the_radius_as_written(seed, family, radius, cl
         assert exact > radius or radius == 0.0
         assert p.min_clearance == pytest.approx(path_clearance(free, p.x, p.y) - radius,
                                                 abs=1e-6)
+
+
+def _diagonal_door():
+    """Two rooms, top and bottom, whose only way through is a door between two square
+    corners offset by (2, 3) cells: the wall L (rows 18-19, columns 0-29) has its corner at
+    (29.5, 19.5), the wall R (rows 23-24, columns 32-59) its corner at (31.5, 22.5).  The
+    door is sqrt(13) = 3.606 wide, its middle (30.5, 21) a cell edge's midpoint."""
+    free = np.ones((50, 60), bool)
+    free[18:20, 0:30] = False
+    free[23:25, 32:60] = False
+    return free
+
+
+def test_a_disc_passes_a_door_with_less_than_a_cell_to_spare():
+    # radius 1.6: the door is 2R + 0.41 wide.  No cell centre near the door keeps 1.6 (the
+    # best ones are sqrt(2.5) = 1.58 from a corner), so a disc planned on centres alone is
+    # told the goal is unreachable; the exact disc passes it straight.  From (38, 16) to the
+    # goal (23, 26) the segment runs through the door's middle perpendicular to it, keeping
+    # sqrt(13)/2 = 1.80 from both corners and more from every side: 5 sqrt(13) = 18.03 long.
+    free = _diagonal_door()
+    radius = 1.6
+    sol = solved_on(free, (26, 23), robot_radius=radius)
+    (p,) = plan(sol, robots_at([(38.0, 16.0)]), planner=PlannerOptions(clearance=0.0))
+    assert p.status is Status.REACHED, p.reason
+    xs, ys = np.round(p.x, 3), np.round(p.y, 3)          # as paths.csv writes them
+    assert check_path(free, xs, ys) == []
+    assert path_clearance(free, xs, ys) > radius
+    assert p.min_clearance == pytest.approx(path_clearance(free, p.x, p.y) - radius, abs=1e-6)
+    optimum = 5.0 * np.sqrt(13.0)
+    assert optimum - 1e-6 <= path_length(p.x, p.y) < 1.01 * optimum
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(shift=st.integers(0, 3), width=st.floats(0.05, 0.95))
+def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
+    # the door above at corner offsets (2, 3 + shift): a disc whose diameter is the door's
+    # width less ``width`` (0.05 to 0.95 cells to spare) reaches the goal below, keeping
+    # its radius as written; a disc as wide as the door does not
+    free = np.ones((50, 60), bool)
+    free[18:20, 0:30] = False
+    free[23 + shift:25 + shift, 32:60] = False
+    door = float(np.hypot(2.0, 3.0 + shift))
+    goal, start = (40, 20), (40.0, 8.0)
+    radius = 0.5 * (door - width)
+    sol = solved_on(free, goal, robot_radius=radius)
+    (p,) = plan(sol, robots_at([start]), planner=PlannerOptions(clearance=0.0))
+    assert p.status is Status.REACHED, p.reason
+    xs, ys = np.round(p.x, 3), np.round(p.y, 3)
+    assert check_path(free, xs, ys) == []
+    assert path_clearance(free, xs, ys) > radius
+    (q,) = plan(solved_on(free, goal, robot_radius=0.5 * door), robots_at([start]),
+                planner=PlannerOptions(clearance=0.0))
+    assert q.status is Status.UNREACHABLE

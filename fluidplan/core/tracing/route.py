@@ -33,7 +33,7 @@ from ..indexing import index_dtype
 from .field import MOVES, STEP_LEN
 from .tighten import MARGIN
 
-__all__ = ["CLEARANCE_WEIGHT", "route_costs", "route_successor", "disc_moves"]
+__all__ = ["CLEARANCE_WEIGHT", "route_costs", "route_successor", "disc_moves", "DiscRoute"]
 
 #: How much dearer a move along a wall is than one in the open (``1 + weight`` times).
 CLEARANCE_WEIGHT = 50.0
@@ -66,17 +66,10 @@ KNIGHT = [((dr, dc), ((0, int(np.sign(dc))), (dr, dc - int(np.sign(dc)))) if abs
           for dr, dc in ((1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1))]
 
 
-def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
-                    cost: np.ndarray | None = None, move_ok=None) -> tuple[np.ndarray, np.ndarray]:
-    """Next cell (flat index, -1 at a sink or where none) on every cell's cheapest route.
-
-    ``solved`` marks the cells a route may use; ``cost`` is the cost per unit
-    length of each cell (1 everywhere by default), a move paying the mean of
-    the cells it passes.  ``move_ok(src, dst, length)``, if given, keeps only
-    the moves between those flat cells that it accepts (a disc robot's moves
-    must keep its radius from the walls all along).  Returns ``(successor,
-    route cost)``.
-    """
+def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
+    """The moves between the ``solved`` cells (see :func:`route_successor`): ``(cells, node,
+    graph)``, the flat cells of the nodes, the node of every flat cell (-1 where none) and
+    the CSR matrix of the moves' costs."""
     h, w = solved.shape
     n = h * w
     cost = np.ones((h, w)) if cost is None else np.asarray(cost, dtype=np.float64)
@@ -128,6 +121,23 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
             total += cflat[here + cr * w + cc]
         data[pos] = length * total / (2 + len(crossed))
     graph = sp.csr_matrix((data, indices, indptr), shape=(m, m))
+    return cells, node, graph
+
+
+def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
+                    cost: np.ndarray | None = None, move_ok=None) -> tuple[np.ndarray, np.ndarray]:
+    """Next cell (flat index, -1 at a sink or where none) on every cell's cheapest route.
+
+    ``solved`` marks the cells a route may use; ``cost`` is the cost per unit
+    length of each cell (1 everywhere by default), a move paying the mean of
+    the cells it passes.  ``move_ok(src, dst, length)``, if given, keeps only
+    the moves between those flat cells that it accepts (a disc robot's moves
+    must keep its radius from the walls all along).  Returns ``(successor,
+    route cost)``.
+    """
+    h, w = solved.shape
+    n = h * w
+    cells, node, graph = _cell_graph(solved, cost, move_ok)
     sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
     # the moves are symmetric, so the tree of cheapest routes *from* the sinks gives each
     # cell its predecessor, which is its next cell on its cheapest route *to* a sink
@@ -164,3 +174,185 @@ def disc_moves(cmap, radius: float, margin: float = MARGIN):
         return out
 
     return ok
+
+
+#: The moves of the gate lattice (half cells): the 8 neighbours and the 8 knight's moves.
+_LATTICE_MOVES = [(0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1)]
+
+
+#: A gate point with a neighbour that keeps more by this fraction of their distance is on a
+#: slope, not a ridge (see :class:`DiscRoute`).
+_SLOPE = 0.999
+
+
+class DiscRoute:
+    """The cheapest routes of a disc of ``radius`` (cells) to the sinks, over the cell centres
+    that keep the radius and the *gate points* of the half-cell lattice.
+
+    The centres alone miss a passage the exact disc passes with less than about a cell to
+    spare: no chain of centres keeps the radius through it, so the route goes the long
+    way round (a tightening keeps its homotopy) or finds none.  The narrowest point of such
+    a passage is a point of the half-cell lattice (the midpoint of two nearest wall points,
+    which are square corners or feet on square sides, see :func:`..solution.disc_space`),
+    so the graph also holds every lattice point -- a square corner or an edge midpoint --
+    that keeps more than ``radius + margin`` and lies on a cell whose centre does not:
+    the gate points, along the border of the disc's space.  They are joined to each other
+    and to the centres by the 8 neighbour and 8 knight's moves of the half-cell lattice;
+    every move that touches a gate point is kept only where its segment keeps more than
+    ``radius + margin`` all along (the Lipschitz bound, else the exact segment test), as
+    :func:`disc_moves` does for the moves between centres.  A route is then a polyline
+    that keeps the radius as it is, and the tightening that follows keeps it too.
+
+    ``solved`` marks the cells of the disc's potential (a centre node must be one of them
+    and keep the radius); ``cost`` is the cost per unit length of every cell centre
+    (:func:`route_costs`), a gate point pays the same function of its own clearance.
+    """
+
+    def __init__(self, cmap, solved: np.ndarray, sinks: list[tuple[int, int]], radius: float,
+                 prefer: float = 0.0, margin: float = MARGIN,
+                 weight: float = CLEARANCE_WEIGHT) -> None:
+        h, w = solved.shape
+        self.shape = (h, w)
+        self.cmap = cmap
+        self.need = need = float(radius) + margin
+        d = cmap.field
+        centres = solved & (d > radius)
+        cost = route_costs(d, radius, prefer, weight)
+        cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, margin))
+        m = cells.size
+        # the gate points: lattice points (i, j) of the (2h + 1) x (2w + 1) lattice, not
+        # centres, on a cell whose centre is not a node, keeping more than ``need``; the
+        # float32 lattice of the clearance map picks the candidates, the exact query decides
+        lat = cmap.lattice()
+        # cell (r, c) is (2r + 2, 2c + 2) here; lattice point (i, j) is (i + 1, j + 1), and the
+        # cells whose closed squares hold it are among the 9 around it
+        outside = np.zeros((2 * h + 3, 2 * w + 3), bool)    # a cell whose centre is no node
+        outside[2:-1:2, 2:-1:2] = ~centres
+        near = np.zeros((2 * h + 1, 2 * w + 1), bool)
+        for di in range(3):
+            for dj in range(3):
+                near |= outside[di:di + 2 * h + 1, dj:dj + 2 * w + 1]
+        cand = (lat > need - 1e-4) & near
+        cand[1::2, 1::2] = False
+        # only the points on a ridge of the clearance: one with a neighbour that keeps more by
+        # nearly the full rate (|Δd| = |Δq| along a wall, at least cos 22.5° = 0.92 off a
+        # corner) lies on a slope, and a way through it is as good one step higher; a
+        # passage's narrowest point and its middle line rise slower than that
+        pad = cmap.lattice(ring=1)
+        for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)):
+            nb = pad[1 + di:1 + di + 2 * h + 1, 1 + dj:1 + dj + 2 * w + 1]
+            cand &= nb < lat + _SLOPE * 0.5 * float(np.hypot(di, dj))
+        gi, gj = np.nonzero(cand)
+        gx, gy = 0.5 * gj - 0.5, 0.5 * gi - 0.5
+        gd = cmap.points(gx, gy) if gi.size else np.zeros(0)
+        keep = gd > need
+        gi, gj, gx, gy, gd = gi[keep], gj[keep], gx[keep], gy[keep], gd[keep]
+        k = gi.size
+        self.gates = k
+        # every node on the lattice: centres 0..m-1 as numbered by _cell_graph, gates after
+        gid = np.full((2 * h + 1, 2 * w + 1), -1, dtype=np.int64)
+        cr, cc = np.divmod(cells, w)
+        gid[2 * cr + 1, 2 * cc + 1] = np.arange(m)
+        gid[gi, gj] = m + np.arange(k)
+        self.x = np.concatenate([cc.astype(np.float64), gx])
+        self.y = np.concatenate([cr.astype(np.float64), gy])
+        clear = np.concatenate([d.ravel()[cells], gd])
+        ncost = np.concatenate([cost.ravel()[cells], route_costs(gd, radius, prefer, weight)])
+        rows, cols, vals = [], [], []
+        for di, dj in _LATTICE_MOVES:
+            for si, sj in ((di, dj), (-di, -dj)):
+                ti, tj = gi + si, gj + sj
+                on = (ti >= 0) & (ti <= 2 * h) & (tj >= 0) & (tj <= 2 * w)
+                src = (m + np.arange(k))[on]
+                dst = gid[ti[on], tj[on]]
+                has = dst >= 0
+                src, dst = src[has], dst[has]
+                # a gate-gate pair is seen from both ends: keep it once, from its lower id
+                once = (dst < m) | (src < dst)
+                src, dst = src[once], dst[once]
+                if not src.size:
+                    continue
+                length = 0.5 * float(np.hypot(di, dj))
+                ok = np.minimum(clear[src], clear[dst]) - 0.5 * length > need
+                doubt = np.flatnonzero(~ok)
+                if doubt.size:
+                    s, t = src[doubt], dst[doubt]
+                    ok[doubt] = cmap.segments_clear(self.x[s], self.y[s], self.x[t], self.y[t],
+                                                    need)
+                src, dst = src[ok], dst[ok]
+                c = length * 0.5 * (ncost[src] + ncost[dst])
+                rows += [src, dst]
+                cols += [dst, src]
+                vals += [c, c]
+        base = graph.tocoo()
+        nn = m + k
+        rows = np.concatenate([base.row.astype(np.int64)] + rows)
+        cols = np.concatenate([base.col.astype(np.int64)] + cols)
+        vals = np.concatenate([base.data] + vals)
+        full = sp.csr_matrix((vals, (rows, cols)), shape=(nn, nn))
+        sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
+        sink_nodes = sink_nodes[sink_nodes >= 0]
+        if sink_nodes.size:
+            dist, pred, _ = dijkstra(full, directed=True, indices=sink_nodes, min_only=True,
+                                     return_predecessors=True)
+        else:
+            dist, pred = np.full(nn, np.inf), np.full(nn, -9999)
+        succ = np.where(pred >= 0, pred, -1).astype(np.int64)
+        succ[sink_nodes] = -1
+        self.succ = succ
+        self.dist = dist
+        self.gid = gid
+        self.node = node
+
+    def walk(self, sx, sy) -> tuple[list[np.ndarray], list[np.ndarray], list[bool]]:
+        """The route of each start ``(sx, sy)`` (grid frame, its disc keeping the radius):
+        its vertices from the start to a sink, and whether it reaches one.  A start goes to
+        its cell's centre where that is a node on a route, else to the node on its cell's
+        border (a gate point) whose segment from it keeps the radius and whose route is
+        cheapest."""
+        h, w = self.shape
+        sx = np.asarray(sx, dtype=np.float64)
+        sy = np.asarray(sy, dtype=np.float64)
+        r = np.clip(np.floor(sy + 0.5).astype(np.int64), 0, h - 1)
+        c = np.clip(np.floor(sx + 0.5).astype(np.int64), 0, w - 1)
+        first = self.gid[2 * r + 1, 2 * c + 1]
+        first = np.where((first >= 0) & np.isfinite(self.dist[np.maximum(first, 0)]), first, -1)
+        for j in np.flatnonzero(first < 0):
+            best = np.inf
+            for di in (-1, 0, 1):
+                for dj in (-1, 0, 1):
+                    q = self.gid[2 * r[j] + 1 + di, 2 * c[j] + 1 + dj]
+                    if q < 0 or not np.isfinite(self.dist[q]):
+                        continue
+                    if not self.cmap.segments_clear(sx[j], sy[j], self.x[q], self.y[q],
+                                                    self.need)[0]:
+                        continue
+                    score = self.dist[q] + np.hypot(sx[j] - self.x[q], sy[j] - self.y[q])
+                    if score < best:
+                        best, first[j] = score, q
+        # all the walkers step at once along the pointers
+        hist = [first.copy()]
+        pos = first.copy()
+        live = pos >= 0
+        while live.any():
+            nxt = np.where(live, self.succ[np.maximum(pos, 0)], -1)
+            pos = np.where(live, nxt, pos)
+            live = nxt >= 0
+            hist.append(np.where(live, nxt, -1))
+        seq = np.stack(hist, axis=1)
+        xs, ys, ok = [], [], []
+        for j in range(sx.size):
+            if first[j] < 0:
+                xs.append(sx[j:j + 1].copy())
+                ys.append(sy[j:j + 1].copy())
+                ok.append(False)
+                continue
+            v = seq[j][seq[j] >= 0]
+            px, py = self.x[v], self.y[v]
+            if px[0] != sx[j] or py[0] != sy[j]:
+                px = np.concatenate([[sx[j]], px])
+                py = np.concatenate([[sy[j]], py])
+            xs.append(px)
+            ys.append(py)
+            ok.append(True)
+        return xs, ys, ok

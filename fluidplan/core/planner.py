@@ -79,6 +79,7 @@ class Planner:
         self._fields: dict[int, DescentField] = {}
         self._routes: dict[int, np.ndarray] = {}
         self._disc_routes: dict[tuple[int, float], DiscRoute] = {}
+        self._centre_fields: dict[tuple[int, float], DescentField] = {}
         self._shaped: dict[tuple, tuple] = {}
         self._cmap: ClearanceMap | None = None
         self._certificates: dict[float, DiscCertificate] = {}
@@ -108,6 +109,22 @@ class Planner:
             cost = route_costs(clearance, radius, self.options.clearance)
             got, _ = route_successor(field.solved, potential.goal_cells, cost, move_ok)
             self._routes[id(potential)] = got
+        return got
+
+    def centre_field(self, potential: Potential, radius: float) -> DescentField:
+        """The tracing state of a disc's potential on the cells whose centre keeps more than
+        ``radius``: the descents that walk from centre to centre (``sfm``, ``fdc``,
+        ``descent``, ``streamline``) keep to them, as before the disc's space held gate
+        cells (:func:`~.solution.disc_space`); only the route uses the gates."""
+        key = (id(potential), float(radius))
+        got = self._centre_fields.get(key)
+        if got is None:
+            inside = (self.clearance_map.field > radius) & np.isfinite(potential.phi)
+            # the centres joined to a goal: φ elsewhere was solved through gate cells
+            labels, _ = ndimage.label(inside, structure=np.ones((3, 3), bool))
+            goals = {int(labels[rc]) for rc in potential.goal_cells} - {0}
+            phi = np.where(np.isin(labels, list(goals)), potential.phi, np.nan)
+            got = self._centre_fields[key] = DescentField(phi, potential.goal_cells)
         return got
 
     def disc_route(self, potential: Potential, radius: float) -> DiscRoute:
@@ -187,6 +204,12 @@ class Planner:
                                      "the start's free region holds no goal" if radius <= 0
                                      else "the start's free region holds no goal for a disc "
                                      f"of radius {radius:g} cells")
+            elif (radius > 0 and method != "shortest"
+                  and not np.isfinite(self.centre_field(potential, radius).phi[r, c])):
+                out[j] = failed_path(rb, Status.UNREACHABLE, method,
+                                     f"no chain of cell centres keeping the disc's radius "
+                                     f"{radius:g} cells joins the start to the goal (the "
+                                     f"shortest method also passes narrower gaps)")
             else:
                 todo.append(j)
         field = self.field(potential) if potential is not None else None
@@ -205,9 +228,11 @@ class Planner:
         tb = time.perf_counter()
         steps_cap = opts.max_steps or 4 * int(field.solved.sum()) + 16
         unrouted = False          # a disc's route: a start without one has no way that fits
+        walk = field if radius <= 0 or method == "shortest" else self.centre_field(potential,
+                                                                                  radius)
         if method == "streamline":
             sxy = np.array([[rb.x, rb.y] for rb in robots], dtype=np.float64)
-            traced = walk_streamlines(field, sxy, 2 * steps_cap)
+            traced = walk_streamlines(walk, sxy, 2 * steps_cap)
             xs = [t[0] for t in traced]
             ys = [t[1] for t in traced]
             fb = [t[2] for t in traced]
@@ -222,7 +247,7 @@ class Planner:
             route = (self.route(potential, self.clearance_map.field, radius,
                                 disc_moves(self.clearance_map, radius))
                      if method == "shortest" else None)
-            seqs, fb, ok = walk_cells(field, cells, successor_rule(field, method, opts.rho, route),
+            seqs, fb, ok = walk_cells(walk, cells, successor_rule(walk, method, opts.rho, route),
                                       steps_cap)
             xs = [(s % w).astype(np.float64) for s in seqs]
             ys = [(s // w).astype(np.float64) for s in seqs]

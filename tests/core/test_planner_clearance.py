@@ -218,3 +218,21 @@ def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
     (q,) = plan(solved_on(free, goal, robot_radius=0.5 * door), robots_at([start]),
                 planner=PlannerOptions(clearance=0.0))
     assert q.status is Status.UNREACHABLE
+
+
+@pytest.mark.parametrize("method", ["sfm", "fdc", "descent", "streamline"])
+def test_the_descents_from_centre_to_centre_keep_to_centres_that_keep_the_radius(method):
+    # the disc's potential holds the door's gate cells, whose centres are nearer a wall than
+    # the radius; a descent walking cell centres never goes through them
+    free = _diagonal_door()
+    radius = 1.6
+    sol = solved_on(free, (26, 23), robot_radius=radius)
+    starts = [(38.0, 16.0), (45.0, 10.0), (10.0, 40.0)]
+    for p in plan(sol, robots_at(starts), planner=PlannerOptions(method=method, clearance=0.0)):
+        if p.status is Status.REACHED:
+            assert path_clearance(free, np.round(p.x, 3), np.round(p.y, 3)) > radius
+        else:
+            assert p.status is Status.UNREACHABLE and p.reason
+    (far,) = plan(sol, robots_at([(38.0, 16.0)]),
+                  planner=PlannerOptions(method=method, clearance=0.0))
+    assert far.status is Status.UNREACHABLE         # the far side: only through the door

@@ -155,8 +155,9 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
 def disc_moves(cmap, radius: float, margin: float = MARGIN):
     """``move_ok`` for a disc of ``radius`` (cells) on the :class:`~..clearance.ClearanceMap`
     ``cmap``: the moves between two cell centres that keep more than ``radius + margin``
-    from the walls all along.  Those whose ends keep that plus half the move pass by the
-    Lipschitz bound, the others by the exact segment test.  ``None`` for a point."""
+    from the walls all along.  Those whose ends' clearances sum to more than twice that plus
+    the move's length pass by the Lipschitz bound, the others by the exact segment test.
+    ``None`` for a point."""
     if radius <= 0:
         return None
     d = cmap.field.ravel()
@@ -164,7 +165,9 @@ def disc_moves(cmap, radius: float, margin: float = MARGIN):
     need = radius + margin
 
     def ok(src, dst, length):
-        sure = np.minimum(d[src], d[dst]) - 0.5 * length > need
+        # D >= d(a) - t and D >= d(b) - (length - t) at distance t from a: at least
+        # (d(a) + d(b) - length) / 2 all along
+        sure = 0.5 * (d[src] + d[dst] - length) > need
         out = sure.copy()
         doubt = np.flatnonzero(~sure)
         if doubt.size:
@@ -182,7 +185,7 @@ _LATTICE_MOVES = [(0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, 
 
 #: A gate point with a neighbour that keeps more by this fraction of their distance is on a
 #: slope, not a ridge (see :class:`DiscRoute`).
-_SLOPE = 0.999
+_SLOPE = 0.98
 
 
 class DiscRoute:
@@ -215,6 +218,7 @@ class DiscRoute:
         self.shape = (h, w)
         self.cmap = cmap
         self.need = need = float(radius) + margin
+        self.prefer = float(prefer)
         d = cmap.field
         centres = solved & (d > radius)
         cost = route_costs(d, radius, prefer, weight)
@@ -232,25 +236,25 @@ class DiscRoute:
         for di in range(3):
             for dj in range(3):
                 near |= outside[di:di + 2 * h + 1, dj:dj + 2 * w + 1]
-        cand = (lat > need - 1e-4) & near
+        # the float32 lattice is within 1e-6 (relative) of the exact clearance: a point kept
+        # keeps more than ``need`` for sure, and its clearance is taken that much lower
+        tol = 2e-6 * (need + 1.0)
+        cand = (lat > need + tol) & near
         cand[1::2, 1::2] = False
         # only the points on a ridge of the clearance: one with a neighbour that keeps more by
-        # nearly the full rate (|Δd| = |Δq| along a wall, at least cos 22.5° = 0.92 off a
-        # corner) lies on a slope, and a way through it is as good one step higher; a
-        # passage's narrowest point and its middle line rise slower than that
+        # the full distance between them (along a straight wall) lies on a slope, and a way
+        # through it is as good one step higher
         pad = cmap.lattice(ring=1)
         for di, dj in ((0, 1), (1, 0), (1, 1), (1, -1), (0, -1), (-1, 0), (-1, -1), (-1, 1)):
             nb = pad[1 + di:1 + di + 2 * h + 1, 1 + dj:1 + dj + 2 * w + 1]
             cand &= nb < lat + _SLOPE * 0.5 * float(np.hypot(di, dj))
         gi, gj = np.nonzero(cand)
         gx, gy = 0.5 * gj - 0.5, 0.5 * gi - 0.5
-        gd = cmap.points(gx, gy) if gi.size else np.zeros(0)
-        keep = gd > need
-        gi, gj, gx, gy, gd = gi[keep], gj[keep], gx[keep], gy[keep], gd[keep]
+        gd = lat[gi, gj].astype(np.float64) - tol
         k = gi.size
         self.gates = k
         # every node on the lattice: centres 0..m-1 as numbered by _cell_graph, gates after
-        gid = np.full((2 * h + 1, 2 * w + 1), -1, dtype=np.int64)
+        gid = np.full((2 * h + 1, 2 * w + 1), -1, dtype=index_dtype(m + k))
         cr, cc = np.divmod(cells, w)
         gid[2 * cr + 1, 2 * cc + 1] = np.arange(m)
         gid[gi, gj] = m + np.arange(k)
@@ -273,7 +277,7 @@ class DiscRoute:
                 if not src.size:
                     continue
                 length = 0.5 * float(np.hypot(di, dj))
-                ok = np.minimum(clear[src], clear[dst]) - 0.5 * length > need
+                ok = 0.5 * (clear[src] + clear[dst] - length) > need
                 doubt = np.flatnonzero(~ok)
                 if doubt.size:
                     s, t = src[doubt], dst[doubt]
@@ -352,7 +356,22 @@ class DiscRoute:
             if px[0] != sx[j] or py[0] != sy[j]:
                 px = np.concatenate([[sx[j]], px])
                 py = np.concatenate([[sy[j]], py])
+            if self.prefer <= 0:          # else the centring step moves every vertex
+                px, py = _straight(px, py)
             xs.append(px)
             ys.append(py)
             ok.append(True)
         return xs, ys, ok
+
+
+def _straight(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The polyline without the vertices inside straight runs (steps in the same direction,
+    of any lengths: a centre, a gate point half a cell on and the centre beyond): the same
+    points, so the same clearance, with fewer vertices to pull taut."""
+    if x.size < 3:
+        return x, y
+    dx, dy = np.diff(x), np.diff(y)
+    cross = dx[:-1] * dy[1:] - dy[:-1] * dx[1:]
+    dot = dx[:-1] * dx[1:] + dy[:-1] * dy[1:]
+    keep = np.concatenate([[True], (np.abs(cross) > 1e-12) | (dot <= 0), [True]])
+    return x[keep], y[keep]

@@ -284,20 +284,21 @@ class DiscRoute:
                     ok[doubt] = cmap.segments_clear(self.x[s], self.y[s], self.x[t], self.y[t],
                                                     need)
                 src, dst = src[ok], dst[ok]
-                c = length * 0.5 * (ncost[src] + ncost[dst])
-                rows += [src, dst]
-                cols += [dst, src]
-                vals += [c, c]
-        base = graph.tocoo()
+                rows.append(src - m)
+                cols.append(dst)
+                vals.append(length * 0.5 * (ncost[src] + ncost[dst]))
+        # each move that touches a gate is stored once, in its gate's row, and the search
+        # takes the graph as undirected (the centres' moves are stored both ways already)
         nn = m + k
-        rows = np.concatenate([base.row.astype(np.int64)] + rows)
-        cols = np.concatenate([base.col.astype(np.int64)] + cols)
-        vals = np.concatenate([base.data] + vals)
-        full = sp.csr_matrix((vals, (rows, cols)), shape=(nn, nn))
+        gates = sp.csr_matrix((np.concatenate([np.zeros(0)] + vals),
+                               (np.concatenate([np.zeros(0, np.int64)] + rows),
+                                np.concatenate([np.zeros(0, np.int64)] + cols))), shape=(k, nn))
+        full = sp.vstack([sp.csr_matrix((graph.data, graph.indices, graph.indptr),
+                                        shape=(m, nn)), gates], format="csr")
         sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
         sink_nodes = sink_nodes[sink_nodes >= 0]
         if sink_nodes.size:
-            dist, pred, _ = dijkstra(full, directed=True, indices=sink_nodes, min_only=True,
+            dist, pred, _ = dijkstra(full, directed=False, indices=sink_nodes, min_only=True,
                                      return_predecessors=True)
         else:
             dist, pred = np.full(nn, np.inf), np.full(nn, -9999)

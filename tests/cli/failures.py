@@ -185,3 +185,12 @@ def endless(folder: Path, kind: str, name: str) -> tuple[Path, str]:
             fh.truncate(int(kind.split(":")[1]))
         return path, "more than the"
     raise ValueError(kind)
+
+
+def default_signals() -> None:
+    """In the child: the default disposition of the signals a shell's background job (or
+    nohup) ignores, which the process would inherit and keep ignoring, as it should."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGQUIT, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)

@@ -106,15 +106,6 @@ def test_usage_errors_and_warnings_are_escaped_too(cli, room, room_potential):
 
 # -- issue 14: signals -----------------------------------------------------------------------
 
-def _default_signals():
-    """In the child: the default disposition of the signals a shell's background job (or
-    nohup) ignores, which the process would inherit and keep ignoring, as it should."""
-    import signal
-
-    for sig in (signal.SIGINT, signal.SIGQUIT, signal.SIGHUP):
-        signal.signal(sig, signal.SIG_DFL)
-
-
 def _blocked_plan(pot, out, pipe, *extra):
     """``plan`` into ``out`` whose overlay is a FIFO nobody reads: the process stops at its
     commit (the open of the FIFO waits for a reader, as with any Unix tool) with paths.csv
@@ -122,12 +113,12 @@ def _blocked_plan(pot, out, pipe, *extra):
     import subprocess
     import time
 
-    from tests.cli.failures import FLUIDPLAN, temporaries
+    from tests.cli.failures import FLUIDPLAN, default_signals, temporaries
 
     proc = subprocess.Popen([str(FLUIDPLAN), "plan", "--reuse", str(pot), "--start", "3,3",
                              "-o", str(out), "--overlay", str(pipe), "-q", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_default_signals)
+                            preexec_fn=default_signals)
     while len(temporaries(out)) < 2:              # what we wait for, not a time
         assert proc.poll() is None, proc.communicate()
         time.sleep(0.01)

@@ -24,6 +24,7 @@ from tests.cli.failures import (
     assert_same,
     assert_untouched,
     bad_images,
+    default_signals,
     device,
     endless,
     fifo,
@@ -320,7 +321,7 @@ def test_interrupted_2048_solve(maze2048, tmp_path, sig, code, text):
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
     proc = subprocess.Popen([str(FLUIDPLAN), "solve", str(png), "--goal", f"{gx},{gy}", "-o",
                              str(out / "potential.npz")], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, env=env)
+                            stderr=subprocess.PIPE, env=env, preexec_fn=default_signals)
     try:
         deadline = time.monotonic() + 120          # a guard against hanging, not a claim
         while _rss_kib(proc.pid) < 350_000:

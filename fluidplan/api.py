@@ -19,6 +19,8 @@ from collections.abc import Iterable
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
+
 from .core.clearance import ClearanceMap
 from .core.grid import Frame
 from .core.path import PlannedPath, Status
@@ -133,12 +135,9 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     goal_cell = goal.cell
     if key not in spaces:
         cs = ConfigurationSpace(free, robot.shape)
-        # the positions on the goal cell are based in it or the cells above and left of it
-        gr, gc = goal_cell
-        ok = not cs.too_big and bool(cs.cfree[max(gr - 1, 0):gr + 1, max(gc - 1, 0):gc + 1].any())
-        spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None,
-                       goal_distance(cs.cfree, goal_cell) if ok else None)
-    cs, motions, distance = spaces[key]
+        ok = not cs.too_big and bool(np.isfinite(goal_distance(cs, goal_cell)).any())
+        spaces[key] = (cs, ShapeMotionPlanner(cs) if ok else None)
+    cs, motions = spaces[key]
     if cs.too_big:
         return (Status.UNREACHABLE, "the robot is wider than the map in every direction",
                 "its size")
@@ -146,7 +145,7 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     if motions is None:
         return (Status.UNREACHABLE, "the robot fits in no heading at the goal",
                 f"configuration space ({lattice})")
-    status, reason = motions.decide((robot.x, robot.y, robot.theta), goal_cell, distance)
+    status, reason = motions.decide((robot.x, robot.y, robot.theta), goal_cell)
     if status is Status.REACHED:
         return (status, reason, f"start pose collision free; start and goal connected in "
                                 f"the configuration space ({lattice})")

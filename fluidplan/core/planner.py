@@ -363,7 +363,7 @@ class Planner:
             space = self.solution.space(robot.shape)
             cs = ConfigurationSpace(self.solution.grid.free, robot.shape, tables=space.tables,
                                     cfree=space.cfree)
-            distance = goal_distance(space.cfree, self.solution.point.sinks[0].cell)
+            distance = goal_distance(cs, self.solution.point.sinks[0].cell)
             # the complete search keeps the clearance the robot's circumscribed disc would
             # (Nav2's inflation of the centre's distance), where the space allows
             rc = float(cs.fp.radius)

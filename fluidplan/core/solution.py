@@ -93,7 +93,7 @@ def disc_space(lattice: np.ndarray, radius: float) -> np.ndarray:
     way round or is told the goal is unreachable.
     """
     h, w = (lattice.shape[0] - 1) // 2, (lattice.shape[1] - 1) // 2
-    out = lattice[1::2, 1::2] > radius
+    out = centre_space(lattice, radius)
     need = radius + GATE_MARGIN
     for di in range(3):
         for dj in range(3):

@@ -27,7 +27,7 @@ from ..path import Status
 from .cspace import ConfigurationSpace, lattice_cell
 from .follow import PoseFollower, compress
 from .footprint import footprint_clearance
-from .search import SearchResult, complete_search
+from .search import SearchResult, complete_search, goal_distance
 
 __all__ = ["Motion", "ShapeMotionPlanner", "motion_is_clear", "DELTA", "NOT_CONNECTED"]
 
@@ -136,8 +136,8 @@ class ShapeMotionPlanner:
                 return ix, iy, k
         return None
 
-    def decide(self, start: tuple[float, float, float | None], goal_cell: tuple[int, int],
-               distance: np.ndarray | None) -> tuple[Status, str]:
+    def decide(self, start: tuple[float, float, float | None], goal_cell: tuple[int, int]
+               ) -> tuple[Status, str]:
         """Whether the robot can reach ``goal_cell`` from ``start``, as :meth:`plan` decides it.
 
         The follow only ever finds lattice paths the complete search finds too,
@@ -148,8 +148,8 @@ class ShapeMotionPlanner:
         if isinstance(got, str):
             return Status.NO_FEASIBLE_POSE, got
         ix, iy = got[1][:2]
-        if distance is not None and not np.isfinite(distance[iy // self.fp.sub,
-                                                             ix // self.fp.sub]):
+        if not np.isfinite(goal_distance(self.cs, goal_cell)[iy // self.fp.sub,
+                                                              ix // self.fp.sub]):
             return Status.UNREACHABLE, NOT_CONNECTED
         found = complete_search(self.cs, got[1], goal_cell)
         if found.poses is None:

@@ -174,7 +174,7 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
     cfree = cs.cfree
     if not (0 <= r < cs.h and 0 <= c < cs.w and cfree[r, c]):
         return SearchResult(None, 0, True)
-    d_g = goal_distance(cfree, goal_cell)
+    d_g = goal_distance(cs, goal_cell)
     if not np.isfinite(d_g[r, c]):
         return SearchResult(None, 0, True)
     region = (distance_to(cfree, (r, c), corners=True) + d_g
@@ -189,22 +189,25 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
         n = int(np.isfinite(dist).sum())
         best = int(goals[np.argmin(dist[goals])])
         if np.isfinite(dist[best]):
-            chain = [best]
-            while chain[-1] != node:
-                chain.append(int(pred[chain[-1]]))
-            return SearchResult(arcs.poses(chain[::-1], start), n, False)
+            return SearchResult(arcs.poses(_back(pred, best)[::-1], start), n, False)
     whole = _whole_graph(cs, cost)
     node = whole.arc_at(sx, sy, sk)
     tree = whole.tree(goal_cell)
     if node < 0 or not np.isfinite(tree.dist[node]):
         return SearchResult(None, n + tree.size, True)
+    return SearchResult(whole.poses(_back(tree.pred, node), start), n + tree.size, False)
+
+
+def _back(pred: np.ndarray, node: int) -> list[int]:
+    """The nodes from ``node`` along Dijkstra's predecessors to the search's source."""
     chain = [node]
-    while tree.pred[chain[-1]] >= 0:
-        chain.append(int(tree.pred[chain[-1]]))
-    return SearchResult(whole.poses(chain, start), n + tree.size, False)
+    while pred[chain[-1]] >= 0:
+        chain.append(int(pred[chain[-1]]))
+    return chain
 
 
 _WHOLE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_GOAL_DISTANCE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _whole_graph(cs: ConfigurationSpace, cost: np.ndarray | None) -> ArcGraph:
@@ -232,12 +235,18 @@ def inflation_cost(free: np.ndarray, inscribed: float, reach: float, per_cell: f
                                                                                 0.0)), 1.0)
 
 
-def goal_distance(cfree: np.ndarray, goal_cell: tuple[int, int]) -> np.ndarray:
-    """Octile distance over ``cfree`` to the cells the positions on ``goal_cell`` are based in
-    (it and the cells above and left of it), crossing corners as the lattice's diagonal
-    moves do: where it is ``inf`` at a position's base cell, no lattice path joins them."""
-    gr, gc = goal_cell
-    return distance_to(cfree, [(gr - i, gc - j) for i in (0, 1) for j in (0, 1)], corners=True)
+def goal_distance(cs: ConfigurationSpace, goal_cell: tuple[int, int]) -> np.ndarray:
+    """Octile distance over ``cs.cfree`` to the cells the positions on ``goal_cell`` are based
+    in (it and the cells above and left of it), crossing corners as the lattice's diagonal
+    moves do: where it is ``inf`` at a position's base cell, no lattice path joins them;
+    ``inf`` everywhere where the robot fits at no such position.  Computed once per
+    configuration space and goal."""
+    got = _GOAL_DISTANCE.setdefault(cs, {})
+    if goal_cell not in got:
+        gr, gc = goal_cell
+        got[goal_cell] = distance_to(cs.cfree, [(gr - i, gc - j) for i in (0, 1)
+                                                for j in (0, 1)], corners=True)
+    return got[goal_cell]
 
 
 def _in_region(pos: np.ndarray, width: int, sub: int, region: np.ndarray) -> np.ndarray:

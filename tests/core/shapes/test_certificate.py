@@ -125,7 +125,7 @@ def test_check_agrees_with_the_certificate(monkeypatch, gap, expect):
 
     free = _two_rooms(gap)
     monkeypatch.setattr(ShapeMotionPlanner, "decide",
-                        lambda self, start, goal_cell, distance: (Status.UNREACHABLE, "no"))
+                        lambda self, start, goal_cell: (Status.UNREACHABLE, "no"))
     status, _, how = _shape_verdict(free, Robot("cart", 12.0, 16.0, 0.0, RECT),
                                     Endpoint(50.0, 16.0, -1.0), {})
     assert status is expect

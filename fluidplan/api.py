@@ -1,22 +1,33 @@
-"""The Python API: what the CLI does, as functions.
+"""The Python API: what the CLI does, as functions, in the map's frame.
 
 >>> import fluidplan
->>> sol = fluidplan.solve_map("maps/fig1.png", goal=(100, 20))              # doctest: +SKIP
->>> paths = fluidplan.plan(sol, [(10, 10), (110, 110, 90)])                 # doctest: +SKIP
->>> fluidplan.save_solution(sol, "potential.npz")                           # doctest: +SKIP
->>> sol = fluidplan.load_solution("potential.npz")                          # doctest: +SKIP
+>>> sol = fluidplan.solve_map("tb3_sandbox.yaml", goal=(1.5, 0.5))   # doctest: +SKIP
+>>> paths = sol.plan([(-2.0, -0.5), (0.5, 1.5, 1.57)])               # doctest: +SKIP
+>>> paths[0].x, paths[0].y, paths[0].theta     # metres, radians     # doctest: +SKIP
+>>> paths[0].col, paths[0].row                 # cells, every frame  # doctest: +SKIP
+>>> sol.plot(paths)                            # fluidplan[plot]     # doctest: +SKIP
+>>> fluidplan.paths_frame(paths)               # fluidplan[pandas]   # doctest: +SKIP
+>>> sol.save("potential.npz")                                        # doctest: +SKIP
+>>> sol = fluidplan.load_solution("potential.npz")                   # doctest: +SKIP
 
-Starts given as tuples are in the solution's frame (world metres for a ROS
-map, grid cells otherwise); :class:`Robot` objects are in the grid frame.
-Planned paths are in the grid frame (``x`` = column, ``y`` = row).  The CLI's
-commands parse their options, call these, and report.
+**Frames.**  A solution has the frame of its map: the *world* frame on a ROS map
+(metres, angles in radians counter-clockwise from +x, REP-103), the *grid* frame on a
+plain image (cells, ``x`` = column, ``y`` = row down the image, angles in degrees
+counter-clockwise on screen), as in the CLI.  Goals and starts given as tuples are in
+that frame, and :func:`plan` returns :class:`MapPath` objects whose ``x, y, theta`` are
+in it (``frame=`` asks for another) and whose ``col, row`` are cells.
+:class:`Robot` objects are always in the grid frame; :func:`robot_at` builds one from
+the map's frame (a :class:`Shape` in its units, a heading in its angle unit).
+``MapPath.planned`` is the planner's grid-frame result, what :func:`plan` returned
+before the frame was explicit.  The CLI's commands parse their options, call these,
+and report.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -32,24 +43,64 @@ from .core.shapes.cspace import ConfigurationSpace
 from .core.shapes.motion import ShapeMotionPlanner
 from .core.shapes.search import goal_distance
 from .core.shapes.shape import Shape
-from .core.solution import Solution
+from .core.solution import Solution as _CoreSolution
 from .core.solution import solve as _solve
 from .errors import InputError
 from .io.maps import LoadedMap, load_map
 from .io.potential_npz import load_solution as _load_solution
 from .io.potential_npz import save_solution
 from .io.scenario import Scenario, check_point_on_map, load_scenario
+from .results import MapPath, _frame_like, paths_frame
 
-__all__ = ["check_scenario", "load_scenario", "load_map", "problem_from_map", "solve",
-           "solve_map", "plan", "robots_from", "load_solution", "save_solution", "Scenario",
-           "LoadedMap", "Solution", "Potential", "PlannedPath", "Status", "Robot", "Shape",
-           "Planner", "MissingShapeError", "PlannerOptions", "SpeedOptions", "SolverOptions"]
+#: The public API, re-exported by :mod:`fluidplan`.
+__all__ = [
+    # loading and solving
+    "load_map", "load_scenario", "problem_from_map", "solve", "solve_map", "load_solution",
+    "save_solution", "check_scenario",
+    # planning, in the map's frame
+    "plan", "robot_at", "robots_from", "paths_frame",
+    # the objects they take and return
+    "Solution", "MapPath", "Robot", "Shape", "Frame", "Scenario", "LoadedMap", "Potential",
+    "PlannedPath", "Status", "Planner", "MissingShapeError", "PlannerOptions",
+    "SpeedOptions", "SolverOptions",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class Solution(_CoreSolution):
+    """Every potential the planner needs for one map and goal (what :func:`solve_map`,
+    :func:`solve` and :func:`load_solution` return), with the API's methods."""
+
+    def plan(self, starts, **kwargs) -> list[MapPath]:
+        """:func:`plan` on this solution."""
+        return plan(self, starts, **kwargs)
+
+    def plot(self, paths=(), ax=None, **kwargs):
+        """Draw the map, the potential's contours and ``paths`` in the map's frame (metres
+        on a ROS map) with matplotlib, and return the axes; see
+        :func:`fluidplan.plot.plot_solution` for the options.  Needs
+        ``pip install 'fluidplan[plot]'``."""
+        from .plot import plot_solution
+
+        return plot_solution(self, paths, ax, **kwargs)
+
+    def save(self, path) -> None:
+        """:func:`save_solution` (``potential.npz``)."""
+        save_solution(path, self)
+
+
+def _api_solution(sol: _CoreSolution) -> Solution:
+    """The core's solution as the API's (the same fields, and the methods)."""
+    if isinstance(sol, Solution):
+        return sol
+    return Solution(**{f.name: getattr(sol, f.name) for f in fields(sol)})
 
 
 def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
                      source_model: str = "distributed", solver: SolverOptions | None = None,
-                     robots=()) -> Problem:
-    """A problem with one sink at ``goal`` (frame coordinates) on a loaded map."""
+                     robots=(), robot_radius: float = 0.0) -> Problem:
+    """A problem with one sink at ``goal`` (frame coordinates) on a loaded map; point
+    starts plan as discs of ``robot_radius`` (frame units: metres on a ROS map)."""
     fr = Frame.for_grid(loaded.grid, frame or loaded.default_frame)
     try:
         col, row = check_point_on_map(loaded.grid, fr, goal, "goal")
@@ -57,13 +108,13 @@ def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
         raise InputError(exc.message, key="goal", value=list(goal)) from None
     return Problem(grid=loaded.grid, frame=fr, sinks=(Endpoint(col, row, -1.0),),
                    source_model=source_model, solver=solver or SolverOptions(),
-                   robots=tuple(robots))
+                   robots=tuple(robots), robot_radius=float(robot_radius) / fr.cell_size)
 
 
 def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None,
           shapes: Iterable[Shape] = ()) -> Solution:
     """Solve the fluid model of a problem for every robot shape it holds (seed §1, §6, §7)."""
-    return _solve(problem, solver=solver, callback=callback, shapes=shapes)
+    return _api_solution(_solve(problem, solver=solver, callback=callback, shapes=shapes))
 
 
 def solve_map(map_path, goal, **kwargs) -> Solution:
@@ -100,20 +151,51 @@ def robots_from(starts, frame: Frame, *, prefix: str = "start", taken=()) -> lis
     return out
 
 
-def plan(solution: Solution, starts, *, method: str | None = None,
-         planner: PlannerOptions | None = None, speed: SpeedOptions | None = None
-         ) -> list[PlannedPath]:
-    """A path from every start down ``solution``; see :func:`robots_from` for ``starts``."""
+def plan(solution: _CoreSolution, starts, *, method: str | None = None,
+         planner: PlannerOptions | None = None, speed: SpeedOptions | None = None,
+         frame: str | Frame | None = None) -> list[MapPath]:
+    """A path from every start down ``solution``, in order.
+
+    ``starts``: ``(x, y)`` / ``(x, y, theta)`` tuples in the solution's frame, or
+    :class:`Robot` objects (grid frame; see :func:`robot_at`).  Each path's ``x, y,
+    theta`` are in ``frame``: the solution's own by default (metres and radians on a ROS
+    map), ``"grid"`` for cells and degrees, ``"world"`` for metres and radians on a map
+    with a resolution.  ``MapPath.planned`` is the grid-frame path itself.
+    """
     options = planner or PlannerOptions()
     if method is not None:
         options = replace(options, method=method)
+    out_frame = _frame_like(solution.frame, frame)
     robots = robots_from(starts, solution.frame)
-    return Planner(solution, options, speed).plan(robots)
+    return [MapPath(p, out_frame) for p in Planner(solution, options, speed).plan(robots)]
+
+
+def robot_at(where, x: float, y: float, theta: float | None = None, *,
+             shape: Shape | None = None, name: str = "robot") -> Robot:
+    """A :class:`Robot` from a pose in the map's frame.
+
+    ``where``: a :class:`Solution`, a :class:`LoadedMap` (its default frame) or a
+    :class:`Frame`.  ``x, y`` in its units, ``theta`` in its angle unit (radians in the
+    world frame, degrees in the grid frame) and ``shape`` with lengths in its units
+    (metres on a ROS map).  Solve for the shape first (``solve(problem, shapes=[...])``,
+    or ``robots=`` of :func:`problem_from_map`): :func:`plan` refuses a shape the
+    solution was not solved for.
+    """
+    if isinstance(where, Frame):
+        fr = where
+    elif isinstance(where, LoadedMap):
+        fr = Frame.for_grid(where.grid, where.default_frame)
+    else:
+        fr = where.frame
+    pose = (x, y) if theta is None else (x, y, theta)
+    (robot,) = robots_from([pose], fr, prefix=name)
+    cells = None if shape is None else shape.scaled(1.0 / fr.cell_size)
+    return replace(robot, name=name, shape=cells)
 
 
 def load_solution(path) -> Solution:
     """A solution saved by :func:`save_solution` (or ``fluidplan solve``), every check passed."""
-    return _load_solution(path)[0]
+    return _api_solution(_load_solution(path)[0])
 
 
 def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict

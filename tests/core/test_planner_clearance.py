@@ -126,8 +126,10 @@ def test_without_a_clearance_a_world_frame_disc_keeps_055_m_from_its_centre():
     free = _hall_with_pillar()
     frame = Frame("world", free.shape[0], 0.05)           # 5 cm cells: 0.55 m = 11 cells
     sol = solved_on(free, (40, 125), robot_radius=2.0, frame=frame)
-    (p,) = plan(sol, robots_at([(15.0, 40.0)]))
-    (q,) = plan(sol, robots_at([(15.0, 40.0)]), planner=PlannerOptions(clearance=0.0))
+    # the paths in cells (the API gives a world-frame solution's paths in metres)
+    (p,) = plan(sol, robots_at([(15.0, 40.0)]), frame="grid")
+    (q,) = plan(sol, robots_at([(15.0, 40.0)]), planner=PlannerOptions(clearance=0.0),
+                frame="grid")
     assert p.reached and q.reached
     # round the pillar in aisles that allow 12 cells: the default keeps 11 from the centre
     # (a soft preference: within 0.1 cell, 5 mm, at the corner), an explicit 0 hugs the

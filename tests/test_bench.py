@@ -324,3 +324,30 @@ def test_robots_without_the_ros_maps_says_so(monkeypatch, tmp_path):
     assert not [r for r in sec.rows if r["table"] in ("success", "shaped", "fleet", "peer")]
     assert [r for r in sec.rows if r["table"] == "length"]
     assert all(t.met is None for t in sec.targets)
+
+
+def test_the_checkout_data_is_found_beside_the_package_or_in_the_current_directory(
+        monkeypatch, tmp_path):
+    from fluidplan.bench import common
+
+    assert common.checkout_dir("benchmarks", "movingai") == BUNDLED    # this checkout
+    # an installed wheel: nothing beside the package; a checkout it is run in is used
+    monkeypatch.setattr(common, "PACKAGE_ROOT", tmp_path / "site-packages")
+    monkeypatch.chdir(tmp_path)
+    assert common.checkout_dir("benchmarks", "movingai") is None
+    (tmp_path / "benchmarks" / "movingai").mkdir(parents=True)
+    assert common.checkout_dir("benchmarks", "movingai") == Path("benchmarks/movingai").resolve()
+
+
+def test_quality_without_the_checkout_says_so(monkeypatch, tmp_path, cli):
+    monkeypatch.setattr(quality, "checkout_dir", lambda *parts: None)
+    assert quality.bundled_scen_files() == []
+    with pytest.raises(Exception, match="source checkout") as err:
+        quality.run(quick=True)
+    assert "--scen" in str(err.value)
+    # bench all runs on without it, and says why its quality section is empty
+    sec = quality.run(quick=True, missing_ok=True)
+    assert sec.rows == [] and "checkout" in sec.intro[0]
+    assert sec.extra["skipped"] == quality.NOT_BUNDLED
+    r = cli("bench", "quality", "--quick")
+    assert r.code == 2 and "source checkout" in r.err and "--scen FILE.scen" in r.err

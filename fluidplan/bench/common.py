@@ -17,7 +17,28 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["PeakMemory", "measure", "run_process", "ProcessResult", "fluidplan_exe",
-           "centre_cell", "save_map_png", "growth_exponent", "Log", "workdir", "summary_stats"]
+           "centre_cell", "save_map_png", "growth_exponent", "Log", "workdir", "summary_stats",
+           "checkout_dir"]
+
+
+# -- data of the source checkout ----------------------------------------------------------------
+
+#: Where a source checkout would hold this package (``fluidplan/bench/common.py``): the
+#: checkout when the package runs from one (a clone, an editable install), an unrelated
+#: folder of site-packages for an installed wheel.
+PACKAGE_ROOT = Path(__file__).resolve().parents[2]
+
+
+def checkout_dir(*parts: str) -> Path | None:
+    """A folder of the source checkout (``benchmarks/movingai``, ...): beside the package
+    when it runs from a checkout, else in the current directory (a checkout an installed
+    wheel is run in); ``None`` when neither holds it (an installed wheel carries no
+    benchmark data)."""
+    for root in (PACKAGE_ROOT, Path.cwd()):
+        folder = root.joinpath(*parts)
+        if folder.is_dir():
+            return folder
+    return None
 
 
 # -- memory ---------------------------------------------------------------------------------------

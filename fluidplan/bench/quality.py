@@ -39,13 +39,19 @@ from ..errors import InputError
 from ..io.files import MiB, read_text
 from ..io.maps import load_map
 from . import peers
-from .common import Log, summary_stats
+from .common import PACKAGE_ROOT, Log, checkout_dir, summary_stats
 from .report import Column, Section, Table, Target
 
 __all__ = ["run", "read_scen", "select_problems", "bundled_scen_files", "check_path",
-           "path_metrics", "BUNDLED"]
+           "path_metrics", "BUNDLED", "NOT_BUNDLED"]
 
-BUNDLED = Path(__file__).resolve().parents[2] / "benchmarks" / "movingai"
+#: The bundled MovingAI files in a checkout the package runs from.
+BUNDLED = PACKAGE_ROOT / "benchmarks" / "movingai"
+#: Why the default run cannot start from an installed wheel, and what to do.
+NOT_BUNDLED = ("bench quality runs on the MovingAI scenarios of a source checkout "
+               "(benchmarks/movingai/), which an installed wheel does not carry: run it "
+               "from a checkout of the repository, or give --scen FILE.scen (with the map "
+               "FILE beside it)")
 METHODS = ("shortest", "descent", "sfm", "fdc", "streamline")
 LONGEST = 2
 STRATIFIED = 2
@@ -122,8 +128,9 @@ def select_problems(problems: list[ScenProblem], longest: int = LONGEST,
 
 
 def bundled_scen_files() -> list[Path]:
-    files = sorted(BUNDLED.glob("*.scen")) if BUNDLED.is_dir() else []
-    return files
+    """The checkout's MovingAI scenarios (:func:`.common.checkout_dir`); none from a wheel."""
+    folder = checkout_dir("benchmarks", "movingai")
+    return sorted(folder.glob("*.scen")) if folder is not None else []
 
 
 # -- independent path checks -------------------------------------------------------------------
@@ -265,7 +272,11 @@ def _run_problem(prob: ScenProblem, loaded, free, cmap, methods, is_longest: boo
 
 
 def run(*, scen_files=None, methods=METHODS, longest: int = LONGEST,
-        stratified: int = STRATIFIED, quick: bool = False, log: Log | None = None) -> Section:
+        stratified: int = STRATIFIED, quick: bool = False, log: Log | None = None,
+        missing_ok: bool = False) -> Section:
+    """The quality bench on ``scen_files`` (the bundled ones by default).  Without bundled
+    files (an installed wheel) it raises :data:`NOT_BUNDLED`, or with ``missing_ok``
+    returns a section that says so (``bench all``)."""
     log = log or Log(quiet=True)
     t_start = time.perf_counter()
     default = PlannerOptions().method
@@ -275,8 +286,12 @@ def run(*, scen_files=None, methods=METHODS, longest: int = LONGEST,
         if quick:
             files = [f for f in files if f.name in QUICK_FILES] or files[:1]
         if not files:
-            raise InputError("no bundled MovingAI scenarios found (benchmarks/movingai/); "
-                             "give --scen FILE.scen", path=BUNDLED)
+            if not missing_ok:
+                raise InputError(NOT_BUNDLED)
+            log(f"quality: skipped: {NOT_BUNDLED}")
+            return Section("quality", "Path quality on MovingAI problems",
+                           [f"Skipped: {NOT_BUNDLED}."], [], [],
+                           extra={"skipped": NOT_BUNDLED})
     else:
         files = [Path(f) for f in scen_files]
     if quick:

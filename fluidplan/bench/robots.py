@@ -101,7 +101,16 @@ from scipy import ndimage
 
 from ..errors import InputError
 from ..gallery import FAMILIES
-from .common import Log, fluidplan_exe, run_process, save_map_png, summary_stats, workdir
+from .common import (
+    PACKAGE_ROOT,
+    Log,
+    checkout_dir,
+    fluidplan_exe,
+    run_process,
+    save_map_png,
+    summary_stats,
+    workdir,
+)
 from .oracles.clearance import ClearanceField
 from .oracles.footprint import check_motion, pose_clearance
 from .oracles.nav2 import Nav2Peer
@@ -112,9 +121,12 @@ __all__ = ["run", "ROS_MAPS", "MOVINGAI_MAPS", "GRID_FAMILIES", "ROS_DIR", "MOVI
            "read_ros_map", "read_movingai_map", "disc_connects", "AMR", "LCART",
            "TB3_RADIUS"]
 
-REPO = Path(__file__).resolve().parents[2]
-ROS_DIR = REPO / "benchmarks" / "rosmaps"
-MOVINGAI_DIR = REPO / "benchmarks" / "movingai"
+# the checkout's data (beside the package, else in the current directory); from an
+# installed wheel run elsewhere, the folders are absent and the bench says so
+ROS_DIR = (checkout_dir("benchmarks", "rosmaps")
+           or PACKAGE_ROOT / "benchmarks" / "rosmaps")
+MOVINGAI_DIR = (checkout_dir("benchmarks", "movingai")
+                or PACKAGE_ROOT / "benchmarks" / "movingai")
 ROS_MAPS = ("warehouse", "depot", "willow-2010-02-18-0.10", "tb3_sandbox")
 MOVINGAI_MAPS = ("den520d", "Berlin_0_256")
 GRID_FAMILIES = tuple(FAMILIES)

@@ -398,7 +398,8 @@ def all_cmd(as_json, markdown, quick, quiet):
     machine, t0, Log = _start(markdown, quality.bundled_scen_files())
     log = Log(quiet)
     sections = [table1.run(quick=quick, log=log), scale.run(quick=quick, log=log),
-                quality.run(quick=quick, log=log), reuse.run(quick=quick, log=log),
+                quality.run(quick=quick, log=log, missing_ok=True),
+                reuse.run(quick=quick, log=log),
                 robots.run(quick=quick, log=log)]
     log(f"all: {time.perf_counter() - t0:.0f} s")
     return _output(sections, as_json=as_json, markdown=markdown, quick=quick,

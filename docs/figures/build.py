@@ -159,7 +159,7 @@ def _overlapping_footprints(grid, paths) -> list[str]:
 def fig01_flow(config_dir: Path):
     scen, sol = _scenario("fig01_flow.yaml", config_dir)
     pot = sol.point
-    img = render_overlay(pot, [], scale=10, layers="map,flow,paths", arrow_spacing=20,
+    img = render_overlay(pot, [], scale=10, crop=False, layers="map,flow,paths", arrow_spacing=20,
                          legend="none").image
     text = ("Fig. 1 - the flow map: arrows show the direction and relative speed of the "
             "fluid velocity -grad(phi) (Eq. 12) from the source S+ (plus) to the sink S- "
@@ -174,7 +174,7 @@ def fig02_contours(config_dir: Path):
     text = (f"Fig. 2 - equipotential contours of the flow of Fig. 1: 30 equal steps of phi, "
             f"from {lo:.3g} at the sink S- (ring, darkest) to {hi:.3g} at the source S+ "
             f"(plus, brightest).  The lines meet every wall at right angles (Eq. 8).")
-    img = render_overlay(pot, [], scale=10, layers="map,potential,contours,paths",
+    img = render_overlay(pot, [], scale=10, crop=False, layers="map,potential,contours,paths",
                          color_scale="linear", contour_levels=30, legend="below",
                          caption=text).image
     return img, text
@@ -207,7 +207,7 @@ def fig07_sfm(config_dir: Path):
     caption = (f"Fig. 7 - the Steepest Falling Method (Eq. 19-21) from a source S+ beside "
                f"the wall: the flow there is not radial, so the path first runs "
                f"perpendicular to the wall ({sfm.length():.1f} cells).")
-    img = render_overlay(pot, [tr], scale=10, layers="map,potential,contours,paths",
+    img = render_overlay(pot, [tr], scale=10, crop=False, layers="map,potential,contours,paths",
                          legend="below", caption=caption).image
     return img, caption
 
@@ -219,7 +219,7 @@ def fig08_sfm_fdc(config_dir: Path):
     caption = (f"Fig. 8 - SFM ({sfm.length():.1f} cells) against SFM with the Flow Direction "
                f"Correction (Eq. 22-24, rho = 3; {fdc.length():.1f} cells) from the same "
                f"start beside the wall: FDC takes the shorter way.")
-    img = render_overlay(pot, traces, scale=10, layers="map,potential,contours,paths",
+    img = render_overlay(pot, traces, scale=10, crop=False, layers="map,potential,contours,paths",
                          legend="below", caption=caption).image
     return img, caption
 
@@ -232,7 +232,7 @@ def fig10_reuse(config_dir: Path):
                f"(distributed source, FDC; colours and contours on a rank scale, so each "
                f"colour covers the same area): {_describe_paths(paths)}.")
     img = render_overlay(pot, paths, scale=8, layers="map,potential,contours,flow,paths",
-                         color_scale="rank", contour_levels=20, arrow_spacing=32,
+                         crop=False, color_scale="rank", contour_levels=20, arrow_spacing=32,
                          legend="below", caption=caption).image
     return img, caption
 
@@ -245,7 +245,7 @@ def _shaped(config_dir: Path, config: str, label: str):
     bad = _overlapping_footprints(pot.grid, paths)
     if bad:
         caption += f"  Some footprints of {', '.join(bad)} overlap obstacles."
-    img = render_overlay(pot, paths, scale=8, layers="map,contours,paths,robots",
+    img = render_overlay(pot, paths, scale=8, crop=False, layers="map,contours,paths,robots",
                          legend="below", caption=caption).image
     return img, caption
 

@@ -28,7 +28,9 @@ class Trace:
     :class:`~fluidplan.core.path.PlannedPath` has the same attributes.  ``theta``
     is in degrees, counter-clockwise on screen (``None``: from the motion);
     ``shape`` a :class:`~fluidplan.core.problem.Shape` in cells or ``None``;
-    ``color`` an RGB triple or ``None`` for the palette's next colour.
+    ``color`` an RGB triple or ``None`` for the palette's next colour;
+    ``time`` the seconds at which the robot reaches each pose (paths.csv's
+    ``time``), or ``None``.
     """
 
     name: str
@@ -38,6 +40,7 @@ class Trace:
     shape: object = None
     status: str = "reached"
     color: tuple[int, int, int] | None = None
+    time: np.ndarray | None = None
 
     @property
     def reached(self) -> bool:
@@ -87,5 +90,6 @@ def load_traces(paths_file, potential, frame=None, shapes: dict | None = None,
             warnings.append(f"{paths_file}: path {pid!r} step {int(steps[j])} lies on an "
                             f"obstacle (col={col[j]:g}, row={row[j]:g}); drawn anyway")
         theta = np.asarray(frame.theta_to_grid(cols["theta"]), dtype=np.float64)
-        traces.append(Trace(name=pid, x=col, y=row, theta=theta, shape=shapes.get(pid)))
+        traces.append(Trace(name=pid, x=col, y=row, theta=theta, shape=shapes.get(pid),
+                            time=np.asarray(cols["time"], dtype=np.float64)))
     return traces, warnings

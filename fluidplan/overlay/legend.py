@@ -1,10 +1,12 @@
 """The legend (colour bar, unsolved hatch, path names) and where it goes; captions; fonts.
 
 A legend is a list of small RGBA *blocks*: the colour bar of phi, then a block
-of swatches (the unsolved hatch, the names of up to eight paths).  Inside the
-map it goes in the place along the border that hides the least (no path and
-no goal if possible, then as few free cells as possible; an integral image
-makes each candidate place O(1)); below the map it goes in a white strip,
+of swatches (the unsolved hatch, then a key of every path by name, or, beyond
+:data:`MAX_KEYED` paths, of groups of them with a count).  Inside the map it
+goes in the place that hides the fewest pixels of paths and markers, then the
+fewest pixels of map content (free cells and the walls and shelves that bound
+them), among places all over the image, corners first on a tie (integral
+images make each candidate O(1)); below the map it goes in a white strip,
 with an optional caption wrapped to the image's width.
 """
 
@@ -12,12 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..core.grid import cells_of
-from .colour import HALO_RGB, UNSOLVED_RGB, colormap, path_color
+from .colour import HALO_RGB, PALETTE, UNSOLVED_RGB, colormap, path_color
 from .raster import hatch
 
-__all__ = ["font", "font_size", "legend_blocks", "busy_cells", "place_inside", "add_below",
-           "add_caption"]
+__all__ = ["MAX_KEYED", "font", "font_size", "legend_blocks", "key_rows", "content_mask",
+           "legend_size", "place_inside", "paste_inside", "stack", "add_below", "add_caption"]
+
+#: Up to this many paths the legend names each one; beyond, two paths would share a
+#: colour of the palette (so a key by name would be ambiguous) and it groups them by
+#: outcome and robot shape, with a count.
+MAX_KEYED = len(PALETTE)
 
 
 def font(size: int):
@@ -69,8 +75,7 @@ def legend_blocks(cs, unsolved: bool, traces, size) -> list:
     unsolved:
         Whether unsolved free cells are hatched on the map (a swatch says so).
     traces:
-        The paths drawn; the reached ones with poses are named if there are at
-        most eight.
+        The paths drawn: keyed by :func:`key_rows`.
     size:
         ``(W, H)`` of the map image (sets the font size and the bar's width).
     """
@@ -81,17 +86,56 @@ def legend_blocks(cs, unsolved: bool, traces, size) -> list:
     blocks = []
     if cs is not None:
         blocks.append(_colour_bar(cs, W, fs, face, text_w))
-    rows = []
-    if unsolved:
-        rows.append(("hatch", "free, not solved (no goal)"))
-    named = [(i, tr) for i, tr in enumerate(traces)
-             if np.asarray(tr.x).size >= 2 and getattr(tr, "reached", True)]
-    if 0 < len(named) <= 8:
-        for i, tr in named:
-            rows.append((path_color(tr, i), str(tr.name)[:24]))
+    rows = [("hatch", "free, not solved (no goal)")] if unsolved else []
+    rows += key_rows(traces)
     if rows:
         blocks.append(_swatches(rows, fs, face, text_w))
     return blocks
+
+
+def _shape_name(shape) -> str:
+    d = shape.describe()
+    if d["type"] == "rectangle":
+        return f"rectangle {d['length']:.3g} x {d['width']:.3g}"
+    if d["type"] == "circle":
+        return f"disc r {d['radius']:.3g}"
+    return f"polygon of {len(d['points'])}"
+
+
+def key_rows(traces) -> list[tuple]:
+    """The key of the paths: ``(swatch, label)`` rows, ``swatch`` an RGB triple (a path's
+    line), ``"cross"`` (an unreached start) or ``"many"`` (a group of paths).
+
+    Up to :data:`MAX_KEYED` paths, one row per path: its name, and for an
+    unreached start its status.  Beyond, one row per group: the reached paths
+    by robot shape (cells) with their count, then the unreached starts by
+    status with theirs.
+    """
+    traces = list(traces)
+    if not traces:
+        return []
+    if len(traces) <= MAX_KEYED:
+        return [(path_color(tr, i), str(tr.name)[:24]) if getattr(tr, "reached", True)
+                else ("cross", f"{str(tr.name)[:24]}: {getattr(tr, 'status', 'not reached')}")
+                for i, tr in enumerate(traces)]
+    shapes: dict = {}
+    failed: dict = {}
+    for tr in traces:
+        if getattr(tr, "reached", True):
+            shape = getattr(tr, "shape", None)
+            key = None if shape is None else shape.key
+            name = "point robots" if shape is None else _shape_name(shape)
+            shapes.setdefault(key, [name, 0])[1] += 1
+        else:
+            status = str(getattr(tr, "status", "not reached"))
+            failed[status] = failed.get(status, 0) + 1
+    rows = []
+    for name, n in shapes.values():
+        rows.append(("many", f"{n} reached ({name})" if len(shapes) > 1 or name !=
+                     "point robots" else f"{n} paths reached"))
+    for status, n in failed.items():
+        rows.append(("cross", f"{n} {status}"))
+    return rows
 
 
 def _colour_bar(cs, W: int, fs: int, face, text_w):
@@ -139,6 +183,17 @@ def _swatches(rows, fs: int, face, text_w):
             patch[~stripes] = UNSOLVED_RGB[0]
             im.paste(Image.fromarray(patch, "RGB"), (0, y + 1))
             d.rectangle([0, y + 1, sw - 1, y + fs], outline=(0, 0, 0, 255))
+        elif kind == "cross":
+            c, cx, cy = fs // 2 - 1, sw // 2, y + fs // 2 + 1
+            for dy in (-c, c):
+                d.line([(cx - c, cy - dy), (cx + c, cy + dy)], fill=(*HALO_RGB, 255), width=4)
+                d.line([(cx - c, cy - dy), (cx + c, cy + dy)], fill=(255, 40, 40, 255), width=2)
+        elif kind == "many":  # a group: short strokes of the palette's first colours
+            cy = y + fs // 2 + 1
+            d.line([(0, cy), (sw, cy)], fill=(*HALO_RGB, 255), width=5)
+            step = max(2, sw // 4)
+            for j, x in enumerate(range(0, sw, step)):
+                d.line([(x, cy), (min(sw, x + step), cy)], fill=(*PALETTE[j], 255), width=3)
         else:
             cy = y + fs // 2 + 1
             d.line([(0, cy), (sw, cy)], fill=(*HALO_RGB, 255), width=5)
@@ -147,7 +202,8 @@ def _swatches(rows, fs: int, face, text_w):
     return im
 
 
-def _stack(blocks, gap: int):
+def stack(blocks, gap: int = 8):
+    """The blocks one above the other, ``gap`` pixels apart, as one RGBA image."""
     from PIL import Image
 
     width = max(b.width for b in blocks)
@@ -162,87 +218,82 @@ def _stack(blocks, gap: int):
 
 # -- inside the map ---------------------------------------------------------------------
 
-def busy_cells(free, traces, potential) -> tuple[np.ndarray, np.ndarray]:
-    """What a legend box would hide, per cell: ``(free, marks)``.
-
-    ``free`` is the free mask as floats; ``marks`` counts the path samples
-    there (every half cell), with a heavy weight on each start dot, goal and
-    source, whose markers are wider than their cell.
-    """
-    h, w = free.shape
-    marks = np.zeros((h, w), dtype=np.float64)
-    for tr in traces:
-        x = np.asarray(tr.x, dtype=np.float64)
-        y = np.asarray(tr.y, dtype=np.float64)
-        if x.size == 0:
-            continue
-        if x.size > 1:  # densify long straight segments to half a cell
-            arc = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
-            s = np.arange(0.0, arc[-1] + 0.5, 0.5)
-            x, y = np.interp(s, arc, x), np.interp(s, arc, y)
-        r, c = cells_of(x, y)
-        r, c = np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)
-        np.add.at(marks, (r, c), 1.0)
-        marks[max(0, r[0] - 1):r[0] + 2, max(0, c[0] - 1):c[0] + 2] += 25.0  # the start dot
-    for e in tuple(getattr(potential, "sinks", ())) + tuple(getattr(potential, "sources", ())):
-        r, c = e.cell
-        for dr in (-2, -1, 0, 1, 2):  # the marker is wider than its cell
-            for dc in (-2, -1, 0, 1, 2):
-                if 0 <= r + dr < h and 0 <= c + dc < w:
-                    marks[r + dr, c + dc] += 25.0
-    return free.astype(np.float64), marks
-
-
 def _integral(a: np.ndarray) -> np.ndarray:
     out = np.zeros((a.shape[0] + 1, a.shape[1] + 1))
     out[1:, 1:] = np.cumsum(np.cumsum(a, axis=0), axis=1)
     return out
 
 
-def _window(sat: np.ndarray, r0: int, r1: int, c0: int, c1: int) -> float:
-    return float(sat[r1, c1] - sat[r0, c1] - sat[r1, c0] + sat[r0, c0])
+PAD = 6
 
 
-def place_inside(img, blocks, busy, k, *, force: bool):
-    """``img`` with the legend ``blocks`` in a white box inside the map, or ``img`` unchanged.
+def content_mask(free, k) -> np.ndarray:
+    """Per pixel, whether it shows map content: a free cell, an obstacle or unknown cell
+    next to one (the walls that bound the free space), or an obstacle that does not reach
+    the image's edge (a shelf, a pillar, a block inside the building).  What is left is
+    the land beyond the walls: the unknown border of a ROS map, the thick outside."""
+    from scipy import ndimage
 
-    The box goes where it hides the least of ``busy`` (:func:`busy_cells`):
-    corners first, then along the edges.  Unless ``force``, no box is drawn
-    when it would cover more than half the map's width or height, or hide a
-    path or a goal wherever it goes.
+    free = np.asarray(free, dtype=bool)
+    near = ndimage.binary_dilation(free, structure=np.ones((3, 3), dtype=bool))
+    labels, _ = ndimage.label(~free)
+    edge = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    outside = np.isin(labels, edge[edge > 0])
+    cells = near | ~outside
+    return np.repeat(np.repeat(cells, k, axis=0), k, axis=1)
+
+
+def legend_size(blocks) -> tuple[int, int]:
+    """``(width, height)`` of the legend's box (blocks stacked, with its padding)."""
+    body = stack(blocks, 8)
+    return body.width + 2 * PAD, body.height + 2 * PAD
+
+
+def place_inside(blocks, marks, content, *, force: bool):
+    """Where the legend's box goes inside the map: its top-left pixel, or ``None``.
+
+    ``marks`` is the mask of the pixels of paths and markers, ``content`` that
+    of map content (:func:`content_mask`), both of the map image's size.  Every
+    place on a lattice of steps of about a quarter of the box over the whole
+    image is scored by the path pixels it would hide, then the content pixels,
+    then its distance to the nearest corner, and the least wins.  Unless
+    ``force``, ``None`` (the caller puts the legend below the map) when the
+    box is wider or taller than half the image or the best place still hides
+    a pixel of a path or a marker.
     """
+    bw, bh = legend_size(blocks)
+    H, W = marks.shape
+    if bw > W - 4 or bh > H - 4 or (not force and (bw > 0.5 * W or bh > 0.5 * H)):
+        return None
+    step_x, step_y = max(2, bw // 4), max(2, bh // 4)
+    xs = np.unique(np.concatenate([np.arange(2, W - bw - 1, step_x), [W - bw - 2]]))
+    ys = np.unique(np.concatenate([np.arange(2, H - bh - 1, step_y), [H - bh - 2]]))
+    X, Y = np.meshgrid(xs, ys)
+
+    def covered(mask):
+        sat = _integral(mask.astype(np.float64))
+        return sat[Y + bh, X + bw] - sat[Y, X + bw] - sat[Y + bh, X] + sat[Y, X]
+
+    hidden, cover = covered(marks), covered(content)
+    corner = np.minimum(X - 2, W - bw - 2 - X) + np.minimum(Y - 2, H - bh - 2 - Y)
+    order = np.lexsort((X.ravel(), Y.ravel(), corner.ravel(), cover.ravel(), hidden.ravel()))
+    best = order[0]
+    if not force and hidden.ravel()[best] > 0:
+        return None
+    return int(X.ravel()[best]), int(Y.ravel()[best])
+
+
+def paste_inside(img, blocks, spot):
+    """``img`` with the legend ``blocks`` in a white box whose top-left pixel is ``spot``."""
     from PIL import Image, ImageDraw
 
-    pad = 6
-    body = _stack(blocks, 8)
-    bw, bh = body.width + 2 * pad, body.height + 2 * pad
-    W, H = img.size
-    if bw > W - 4 or bh > H - 4 or (not force and (bw > 0.5 * W or bh > 0.5 * H)):
-        return img
-    # the place along the border that hides the least: no path and no goal if possible,
-    # then as few free cells as possible; corners first, then along the edges
-    free, marks = busy
-    fh, fw = free.shape
-    sum_marks, sum_free = _integral(marks), _integral(free)
-    xs = [W - bw - 2, 2] + [int(x) for x in np.linspace(2, W - bw - 2, 9)[1:-1]]
-    ys = [H - bh - 2, 2] + [int(y) for y in np.linspace(2, H - bh - 2, 7)[1:-1]]
-    spots = [(x, y) for y in ys[:2] for x in xs[:2]]
-    spots += [(x, y) for y in ys[:2] for x in xs[2:]] + [(x, y) for x in xs[:2] for y in ys[2:]]
-    best = None
-    for cx, cy in spots:
-        c0, c1 = cx // k, min(fw, -(-(cx + bw) // k))
-        r0, r1 = cy // k, min(fh, -(-(cy + bh) // k))
-        score = (_window(sum_marks, r0, r1, c0, c1), _window(sum_free, r0, r1, c0, c1))
-        if best is None or score < best[0]:
-            best = (score, cx, cy)
-    (hidden, _), x0, y0 = best
-    if not force and hidden > 0:
-        return img  # anywhere it would hide a path or the goal: no legend rather than that
+    body = stack(blocks, 8)
+    bw, bh = body.width + 2 * PAD, body.height + 2 * PAD
     box = Image.new("RGBA", (bw, bh), (255, 255, 255, 225))
     ImageDraw.Draw(box).rectangle([0, 0, bw - 1, bh - 1], outline=(60, 60, 60, 255))
-    box.alpha_composite(body, (pad, pad))
+    box.alpha_composite(body, (PAD, PAD))
     out = img.convert("RGBA")
-    out.alpha_composite(box, (x0, y0))
+    out.alpha_composite(box, spot)
     return out.convert("RGB")
 
 

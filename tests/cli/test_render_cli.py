@@ -98,7 +98,7 @@ def test_render_writes_a_png_and_says_so(work, tmp_path, capsys):
 def test_scale_3_is_exactly_3w_by_3h(work, tmp_path, capsys):
     target = tmp_path / "s3.png"
     code, _, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
-                            "--scale", "3", "-o", target], capsys)
+                            "--scale", "3", "--legend", "none", "-o", target], capsys)
     assert code == 0, err
     with Image.open(target) as im:
         assert im.size == (3 * 48, 3 * 36)
@@ -107,12 +107,14 @@ def test_scale_3_is_exactly_3w_by_3h(work, tmp_path, capsys):
 def test_json_reports_what_was_drawn(work, tmp_path, capsys):
     target = tmp_path / "j.png"
     code, out, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
-                              "--layers", "paths,map", "--scale", "2", "-o", target, "--json"],
-                             capsys)
+                              "--layers", "paths,map", "--scale", "2", "-o", target, "--json",
+                              "--legend", "none"], capsys)
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["layers"] == ["map", "paths"]
+    assert doc["layers"] == ["map", "paths"] and doc["format"] == "png"
     assert (doc["width"], doc["height"], doc["scale"]) == (96, 72, 2)
+    # the free cells fill the map but for its wall: with the margin, the whole map
+    assert doc["crop"] == [0, 0, 48, 36] and doc["legend"] == "none"
     assert doc["paths"] == 3 and doc["output"] == str(target)
     assert doc["color_scale"] is None and doc["warnings"] == []
 
@@ -247,7 +249,7 @@ def test_output_never_overwrites_an_input(work, tmp_path, capsys):
     pot = tmp_path / "pot.npz"
     pot.write_bytes((work / "pot.npz").read_bytes())
     code, out, err = run_cli(["render", pot, "-o", pot], capsys)
-    assert code == 2 and "only PNG images are written" in err
+    assert code == 2 and "unknown picture format '.npz'" in err
     assert pot.read_bytes() == (work / "pot.npz").read_bytes()
     link = tmp_path / "pot.png"                 # the same file under a PNG name
     link.symlink_to(pot)
@@ -282,7 +284,7 @@ def test_a_real_process_renders(work, tmp_path):
     target = tmp_path / "ok.png"
     proc = subprocess.run([sys.executable, "-m", "fluidplan.cli.main", "render",
                            str(work / "pot.npz"), "--paths", str(work / "plan/paths.csv"),
-                           "--scale", "1", "-o", str(target)],
+                           "--scale", "1", "--legend", "none", "-o", str(target)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert Image.open(target).size == (48, 36)
@@ -371,18 +373,23 @@ def test_render_never_overwrites_an_input_its_scenario_reaches(cli, room, room_p
     assert_same(before)
 
 
-@pytest.mark.parametrize("name", ["x.jpg", "x.svg", "x.gif", "x", "x.png.bak"])
+@pytest.mark.parametrize("name", ["x.jpg", "x", "x.png.bak"])
 def test_render_and_overlay_refuse_what_they_cannot_write(cli, room, room_potential, name):
-    """Only PNG is written: another extension is exit 2, not PNG bytes under its name."""
+    """render writes .png, .svg and .gif: another extension is exit 2 naming them, not PNG
+    bytes under its name; plan's --overlay writes PNG only."""
     folder, _, _ = room
     r = cli("render", room_potential, "-o", folder / name)
-    one_line_error(r, 2, "'-o' / '--output'", "only PNG images are written", name)
+    one_line_error(r, 2, "'-o' / '--output'", "unknown picture format", name,
+                   "*.png, *.svg or *.gif")
     r = cli("plan", "--reuse", room_potential, "--start", "3,3", "-o", folder / "o",
             "--overlay", folder / name)
     one_line_error(r, 2, "--overlay", "only PNG images are written", name)
     assert not (folder / name).exists() and not (folder / "o").exists()
-    for ok in ("X.PNG", "y.Png"):
+    for ok in ("X.PNG", "y.Png", "z.SVG", "w.Gif"):
         assert cli("render", room_potential, "-o", folder / ok, "-q").code == 0
+    assert (folder / "z.SVG").read_bytes().startswith(b"<svg")
+    assert (folder / "w.Gif").read_bytes()[:6] == b"GIF89a"
+
 
 
 def test_render_to_special_files(cli, room, room_potential):
@@ -410,3 +417,148 @@ def test_endless_paths_files_are_refused_unread(cli, room, room_potential, kind)
     r = cli("render", room_potential, "--paths", path, "-o", folder / "o.png")
     one_line_error(r, 2, "paths.csv", text)
     assert not (folder / "o.png").exists()
+
+
+# -- SVG and GIF --------------------------------------------------------------------------
+
+def _csv_poses(path):
+    """paths.csv read with the csv module: ``{path_id: (time, col, row)}``, in file order."""
+    import csv
+
+    out = {}
+    with open(path, newline="") as fh:
+        for row in csv.DictReader(fh):
+            t, c, r = out.setdefault(row["path_id"], ([], [], []))
+            t.append(float(row["time"]))
+            c.append(float(row["col"]))
+            r.append(float(row["row"]))
+    return {k: tuple(np.array(v) for v in vs) for k, vs in out.items()}
+
+
+def test_svg_has_one_polyline_per_path_on_the_csv_poses(work, tmp_path, capsys):
+    import xml.etree.ElementTree as ET
+
+    target = tmp_path / "o.svg"
+    code, out, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                              "--no-crop", "--scale", "4", "-o", target, "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["format"] == "svg" and (doc["width"], doc["scale"]) == (48 * 4, 4)
+    root = ET.parse(target).getroot()
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    lines = root.findall(".//s:polyline[@class='path']", ns)
+    poses = _csv_poses(work / "plan/paths.csv")
+    assert len(lines) == len(poses) == 3
+    for el in lines:
+        _, col, row = poses[el.get("data-path-id")]
+        pts = np.array([[float(v) for v in p.split(",")] for p in el.get("points").split()])
+        assert np.allclose(pts, np.stack([(col + 0.5) * 4, (row + 0.5) * 4], axis=1),
+                           atol=0.006)
+
+
+def test_gif_shows_every_robot_where_paths_csv_time_puts_it(work, tmp_path, capsys):
+    from fluidplan.overlay.colour import PALETTE
+
+    target = tmp_path / "movie.gif"
+    k, n = 4, 12
+    code, out, err = run_cli(["render", work / "run/potential.npz", "--paths",
+                              work / "run/paths.csv", "-s", work / "scen.yaml", "-o", target,
+                              "--frames", str(n), "--fps", "6", "--no-crop", "--scale", str(k),
+                              "--legend", "none", "--json"], capsys)
+    assert code == 0, err
+    doc = json.loads(out)
+    assert (doc["format"], doc["frames"], doc["fps"]) == ("gif", n, 6)
+    poses = _csv_poses(work / "run/paths.csv")
+    assert list(poses) == ["cart", "scout"]
+    end = max(float(t[-1]) for t, _, _ in poses.values())
+    assert doc["seconds"] == pytest.approx(end, abs=1e-3)
+    checked = 0
+    with Image.open(target) as im:
+        assert im.format == "GIF" and im.n_frames == n and im.size == (48 * k, 36 * k)
+        assert im.info["duration"] == 170   # 1/6 s, to the 1/100 s of GIF
+        for i in range(n):
+            im.seek(i)
+            frame = np.asarray(im.convert("RGB"))
+            t = end * i / (n - 1)
+            where = {name: (np.interp(t, tm, col), np.interp(t, tm, row))
+                     for name, (tm, col, row) in poses.items()}
+            if np.hypot(*np.subtract(where["cart"], where["scout"])) < 8:
+                continue  # the two robots overlap near the goal
+            for j, (x, y) in enumerate(where.values()):
+                ys, xs = np.nonzero(np.all(frame == np.array(PALETTE[j], np.uint8), axis=2))
+                assert xs.size > 4, (i, j)
+                assert abs(xs.mean() - (x + 0.5) * k) < 1.5, (i, j)
+                assert abs(ys.mean() - (y + 0.5) * k) < 1.5, (i, j)
+            checked += 1
+    assert checked >= n // 2
+
+
+def test_gif_defaults_to_60_frames_at_12_fps_about_640_pixels(work, tmp_path, capsys):
+    target = tmp_path / "d.gif"
+    code, out, err = run_cli(["render", work / "pot.npz", "--paths", work / "plan/paths.csv",
+                              "-o", target], capsys)
+    assert code == 0, err
+    assert "60 frames at 12 fps" in out
+    with Image.open(target) as im:
+        assert im.n_frames == 60 and im.size[0] <= 640 + 8
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--frames", "5"], "'--frames': is for an animation only"),
+    (["--fps", "5"], "'--fps': is for an animation only"),
+])
+def test_animation_options_need_a_gif(work, tmp_path, capsys, argv, needle):
+    target = tmp_path / "o.png"
+    code, out, err = run_cli(["render", work / "pot.npz", "-o", target] + argv, capsys)
+    assert code == 2 and out == "" and needle in err and err.count("\n") == 1
+    assert not target.exists()
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--frames", "0"], "'--frames': 0 is not in the range 1<=x<=500"),
+    (["--fps", "500"], "'--fps': 500 is not in the range 1<=x<=50"),
+])
+def test_bad_animation_options_exit_2_and_write_nothing(work, tmp_path, capsys, argv, needle):
+    target = tmp_path / "out" / "m.gif"
+    code, out, err = run_cli(["render", work / "pot.npz", "-o", target] + argv, capsys)
+    assert code == 2 and out == "" and needle in err and err.count("\n") == 1
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("name", ["m.gif", "m.svg"])
+def test_a_failed_write_leaves_nothing_half_written(work, tmp_path, capsys, monkeypatch, name):
+    import fluidplan.io.images as images
+
+    def broken(fh, *args, **kw):
+        fh.write(b"GIF89a half")
+        raise OSError(28, "No space left on device")
+
+    target = tmp_path / "out" / name
+    old = tmp_path / "old" / name
+    old.parent.mkdir()
+    old.write_bytes(b"the old picture")
+    monkeypatch.setattr(images, "atomic_write", _failing(images.atomic_write, broken))
+    for dest in (target, old):
+        code, out, err = run_cli(["render", work / "pot.npz", "-o", dest], capsys)
+        assert code == 2 and out == "" and "No space left on device" in err, err
+    assert not (tmp_path / "out").exists()
+    assert old.read_bytes() == b"the old picture" and list(old.parent.iterdir()) == [old]
+
+
+def _failing(atomic_write, broken):
+    """``atomic_write`` whose file object fails like a full disk once written to."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def wrapped(path, mode="wb"):
+        with atomic_write(path, mode) as fh:
+            class Full:
+                def write(self, data):
+                    broken(fh)
+
+                def __getattr__(self, name):
+                    return getattr(fh, name)
+
+            yield Full()
+
+    return wrapped

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from PIL import features
 
+from fluidplan.core.problem import Shape
 from fluidplan.errors import InputError
 from fluidplan.io.traces import Trace
-from fluidplan.overlay import add_caption
+from fluidplan.overlay import add_caption, render_overlay
 from fluidplan.overlay.colour import UNSOLVED_RGB
 from fluidplan.overlay.legend import font, font_size
 from tests.overlay.helpers import changed_cells, draw, polyline_cells, px, solved
@@ -56,13 +57,18 @@ def test_legend_inside_stays_in_one_corner_off_the_paths(room, room_paths):
     assert not (changed_cells(none, inside, 8) & on_path).any()
 
 
-def test_auto_legend_gives_way_when_the_whole_border_is_busy(room):
-    # a path round the room close to its walls: every place for the box would hide it
-    loop = Trace("loop", np.array([2.0, 37.0, 37.0, 2.0, 2.0]),
-                 np.array([2.0, 2.0, 27.0, 27.0, 3.0]))
+def test_auto_legend_goes_below_when_every_place_inside_hides_a_path(room):
+    # a path that sweeps the room in rows 5 cells apart: every place for the box
+    # (more than 5 cells tall) would hide it
+    rows = np.repeat(np.arange(2.0, 28.0, 5.0), 2)
+    cols = np.tile([2.0, 37.0, 37.0, 2.0], len(rows) // 4 + 1)[:len(rows)]
+    loop = Trace("loop", cols, rows)
     none = draw(room, [loop], scale=8, legend="none")
-    auto = draw(room, [loop], scale=8, legend="auto")
-    assert np.array_equal(px(auto), px(none))
+    drawn = render_overlay(room, [loop], scale=8, legend="auto")
+    auto = drawn.image
+    assert drawn.legend == "below"
+    assert auto.width == none.width and auto.height > none.height
+    assert np.array_equal(px(auto)[:none.height], px(none))
     forced = draw(room, [loop], scale=8, legend="inside")
     assert not np.array_equal(px(forced), px(none))
 
@@ -92,3 +98,65 @@ def test_fonts_grow_with_the_image_within_bounds():
         assert small.getbbox("phi")[3] < large.getbbox("phi")[3]
     else:
         assert small.getbbox("phi") == large.getbbox("phi")
+
+
+def _path_pixels(pot, paths, k):
+    """The pixels the paths layer draws: where the picture with paths and markers differs
+    from the map alone."""
+    bare = draw(pot, [], scale=k, layers="map", legend="none", crop=False)
+    lines = draw(pot, paths, scale=k, layers="map,paths", legend="none", crop=False)
+    return np.any(px(bare) != px(lines), axis=2)
+
+
+def test_the_legend_covers_no_path_pixel_when_a_free_corner_exists(room, room_paths):
+    for paths in (room_paths, room_paths[:1], room_paths[1:]):
+        drawn = render_overlay(room, paths, scale=8, layers="map,paths", crop=False)
+        none = draw(room, paths, scale=8, layers="map,paths", legend="none", crop=False)
+        assert drawn.legend == "inside"
+        legend = np.any(px(drawn.image) != px(none), axis=2)
+        assert legend.sum() > 500
+        assert not (legend & _path_pixels(room, paths, 8)).any()
+
+
+def test_the_legend_goes_over_the_outside_rather_than_the_shelves():
+    # an L-shaped depot: the top-right 26 x 26 cells are outside the building, shelves
+    # stand in rows in the free part
+    free = np.ones((60, 60), dtype=bool)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+    free[:26, 34:] = False
+    for r in range(30, 56, 6):
+        free[r:r + 2, 6:30] = False
+    pot = solved(free, (5, 5))
+    drawn = render_overlay(pot, [], scale=6, layers="map,potential", crop=False)
+    none = draw(pot, [], scale=6, layers="map,potential", legend="none", crop=False)
+    changed = np.any(px(drawn.image) != px(none), axis=2)
+    ys, xs = np.nonzero(changed)
+    assert drawn.legend == "inside" and xs.size
+    assert xs.min() >= 35 * 6 and ys.max() < 25 * 6   # beyond the wall, in the outside
+
+
+def test_up_to_ten_paths_are_keyed_by_name_beyond_that_by_group():
+    from fluidplan.overlay.legend import MAX_KEYED, key_rows
+
+    x = np.array([1.0, 2.0])
+    few = [Trace(f"r{i}", x, x) for i in range(MAX_KEYED - 1)] + [
+        Trace("stuck", np.zeros(0), np.zeros(0), status="start_blocked")]
+    rows = key_rows(few)
+    assert [label for _, label in rows] == [f"r{i}" for i in range(9)] + [
+        "stuck: start_blocked"]
+    assert rows[-1][0] == "cross" and len({kind for kind, _ in rows[:-1]}) == 9
+    cart = Shape("rectangle", 4, 2)
+    many = ([Trace(f"p{i}", x, x) for i in range(9)] + [Trace(f"c{i}", x, x, shape=cart)
+                                                         for i in range(4)]
+            + [Trace(f"u{i}", np.zeros(0), np.zeros(0), status="no_path") for i in range(2)])
+    assert key_rows(many) == [("many", "9 reached (point robots)"),
+                              ("many", "4 reached (rectangle 4 x 2)"), ("cross", "2 no_path")]
+    assert key_rows([Trace(f"p{i}", x, x) for i in range(40)]) == [("many", "40 paths reached")]
+
+
+def test_a_legend_of_many_paths_stays_small(room):
+    x = np.array([20.0, 21.0])
+    paths = [Trace(f"p{i}", x, x + i * 0.01) for i in range(200)]
+    grouped = render_overlay(room, paths, scale=8, legend="below", layers="map,paths")
+    none = draw(room, paths, scale=8, legend="none", layers="map,paths")
+    assert 0 < grouped.image.height - none.height < 60   # one row, not 200

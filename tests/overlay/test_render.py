@@ -22,15 +22,23 @@ from tests.overlay.helpers import draw, px, ramp
 
 @pytest.mark.parametrize("legend", ["auto", "inside", "none"])
 def test_scale_3_gives_exactly_3w_by_3h(room, room_paths, legend):
-    img = draw(room, room_paths, scale=3, legend=legend)
-    assert img.size == (3 * 40, 3 * 30)
+    drawn = render_overlay(room, room_paths, scale=3, legend=legend)
+    img = drawn.image
     assert img.mode == "RGB"
+    # the legend does not fit in a 120 x 90 image: it goes in a strip below the map
+    assert drawn.legend == ("none" if legend == "none" else "below")
+    assert img.width == 3 * 40 and img.height >= 3 * 30
+    if legend == "none":
+        assert img.size == (3 * 40, 3 * 30)
+    else:
+        assert np.array_equal(px(img)[:90], px(draw(room, room_paths, scale=3, legend="none")))
 
 
 @pytest.mark.parametrize("k", [1, 2, 5])
 def test_every_layer_alone_keeps_the_size(room, room_paths, k):
     for layer in LAYERS:
-        assert draw(room, room_paths, scale=k, layers=[layer]).size == (40 * k, 30 * k)
+        assert draw(room, room_paths, scale=k, layers=[layer],
+                    legend="none").size == (40 * k, 30 * k)
 
 
 def test_auto_scale_aims_at_about_1000_pixels():
@@ -78,7 +86,7 @@ def test_layers_are_drawn_in_their_order_whatever_the_order_asked(room, room_pat
 # -- what was drawn ---------------------------------------------------------------------
 
 def test_the_result_says_what_was_drawn(room, room_paths):
-    drawn = render_overlay(room, room_paths, scale=2, layers="paths,map,flow")
+    drawn = render_overlay(room, room_paths, scale=2, layers="paths,map,flow", legend="none")
     assert drawn.image.size == (80, 60)
     assert drawn.scale == 2 and drawn.layers == ("map", "flow", "paths")
     assert drawn.color_scale is None and drawn.arrows > 0 and drawn.footprints == 0
@@ -111,5 +119,5 @@ def test_two_identical_calls_give_identical_pixels(room, room_paths):
     shaped = [Trace(p.name, p.x, p.y, theta=p.theta, shape=Shape("rectangle", 4, 2))
               for p in room_paths]
     a, b = (draw(room, shaped, scale=3) for _ in range(2))
-    assert a.size == (120, 90)
+    assert a.size[0] == 120 and a.size[1] >= 90
     assert a.tobytes() == b.tobytes()

@@ -42,6 +42,12 @@ demo: $(VENV)/.installed
 	$(BIN)/fluidplan run configs/demo.yaml -o $(DEMO_OUT)
 	@echo "demo outputs in $(DEMO_OUT)/: potential.npz paths.csv summary.csv overlay.png"
 
+# docs/demo.gif, the README's animation: every robot of the demo moving by paths.csv's time
+.PHONY: gif
+gif: demo
+	$(BIN)/fluidplan render $(DEMO_OUT)/potential.npz --paths $(DEMO_OUT)/paths.csv \
+	    -s configs/demo.yaml -o docs/demo.gif
+
 bench: $(VENV)/.installed-bench
 	$(BIN)/fluidplan bench all --markdown BENCHMARKS.md
 

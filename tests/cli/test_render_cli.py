@@ -562,3 +562,41 @@ def _failing(atomic_write, broken):
             yield Full()
 
     return wrapped
+
+
+def test_render_crops_to_the_free_area_and_no_crop_keeps_the_map(tmp_path, capsys):
+    # a map that is mostly wall, like a ROS map's unknown border: a 30 x 20 room at
+    # columns 40-69, rows 25-44 of a 120 x 90 map
+    free = np.zeros((90, 120), dtype=bool)
+    free[25:45, 40:70] = True
+    _map_png(tmp_path / "m.png", free)
+    code, _, err = run_cli(["solve", tmp_path / "m.png", "--goal", "65,40", "-o",
+                            tmp_path / "m.npz", "-q"], capsys)
+    assert code == 0, err
+    code, _, err = run_cli(["plan", "--reuse", tmp_path / "m.npz", "--start", "42,27", "-o",
+                            tmp_path / "p", "-q"], capsys)
+    assert code == 0, err
+    args = ["render", tmp_path / "m.npz", "--paths", tmp_path / "p/paths.csv", "--scale", "4",
+            "--legend", "none", "--json", "--layers", "map,potential,contours,paths"]
+    code, out, err = run_cli(args + ["-o", tmp_path / "cut.png"], capsys)
+    assert code == 0, err
+    # the margin: 5% of the room's 30 columns is 1.5 cells, less than the least, 3 cells
+    assert json.loads(out)["crop"] == [40 - 3, 25 - 3, 70 + 3, 45 + 3]
+    cut = np.asarray(Image.open(tmp_path / "cut.png").convert("RGB"))
+    assert cut.shape == (4 * 26, 4 * 36, 3)
+    code, out, err = run_cli(args + ["--no-crop", "-o", tmp_path / "whole.png"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["crop"] == [0, 0, 120, 90]
+    whole = np.asarray(Image.open(tmp_path / "whole.png").convert("RGB"))
+    assert whole.shape == (4 * 90, 4 * 120, 3)
+    assert np.array_equal(cut, whole[4 * 22:4 * 48, 4 * 37:4 * 73])   # the same pixels
+    # each pose of paths.csv, away from the goal's ring, is on its path's colour
+    from fluidplan.overlay.colour import PALETTE
+
+    (_, col, row), = _csv_poses(tmp_path / "p/paths.csv").values()
+    for c, r in zip(col[1:], row[1:], strict=True):
+        if np.hypot(c - 65, r - 40) < 2:
+            continue
+        u, v = int((c - 37 + 0.5) * 4), int((r - 22 + 0.5) * 4)
+        near = cut[v - 1:v + 2, u - 1:u + 2].reshape(-1, 3)
+        assert (near == np.array(PALETTE[0])).all(axis=1).any(), (c, r)

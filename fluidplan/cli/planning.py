@@ -61,9 +61,9 @@ def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=Non
     outputs = {"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")}
     if overlay is not None:
         from ..io.images import save_png
-        from ..overlay import render_overlay
+        from ..overlay import on_map, render_overlay
 
-        save_png(render_overlay(solution.point, paths).image, overlay)
+        save_png(render_overlay(on_map(solution.point, solution.grid), paths).image, overlay)
         outputs["overlay"] = str(overlay)
     return rows, outputs
 

@@ -59,7 +59,7 @@ from ..core.problem import Endpoint
 from ..errors import InputError
 from ..io.traces import Trace
 from . import colour
-from .colour import LUT, SCALES, ColorScale, colormap
+from .colour import INFLATED, LUT, SCALES, ColorScale, colormap
 from .layers import (
     colour_field,
     draw_contours,
@@ -78,7 +78,7 @@ if TYPE_CHECKING:  # Pillow is imported only when something is drawn
 __all__ = [
     "LAYERS", "DEFAULT_LAYERS", "LEGENDS", "SCALES", "MAX_PIXELS", "LUT", "Overlay", "Trace",
     "ColorScale", "parse_layers", "auto_scale", "check_scale", "colormap", "footprint_poses",
-    "render_overlay", "add_caption", "crop_box", "crop_margin", "Box",
+    "render_overlay", "add_caption", "crop_box", "crop_margin", "Box", "on_map",
 ]
 
 #: Every layer, in drawing order.
@@ -182,6 +182,36 @@ def crop_margin(shape: tuple[int, int]) -> int:
     return max(MIN_MARGIN, int(math.ceil(MARGIN_SHARE * max(int(shape[0]), int(shape[1])))))
 
 
+class _OnMap:
+    """A potential solved on a robot's configuration space, seen on the map as loaded."""
+
+    def __init__(self, potential, grid: _Grid):
+        self._potential, self.grid = potential, grid
+
+    def __getattr__(self, name):
+        return getattr(self._potential, name)
+
+
+def on_map(potential, map_grid=None):
+    """``potential`` drawn over ``map_grid``, the map it was loaded from.
+
+    A potential solved for robots of a radius lives on their configuration
+    space, whose blocked cells include every free cell within the radius of a
+    wall.  The layers then draw the map's own walls, and those cells in a light
+    grey (:data:`~fluidplan.overlay.colour.INFLATED_RGB`, keyed in the legend),
+    rather than the inflated walls as if they were the map.  ``map_grid`` of
+    ``None``, or the potential's own grid, returns ``potential`` itself.
+    """
+    if map_grid is None or map_grid is potential.grid:
+        return potential
+    state = np.array(map_grid.state, dtype=np.uint8)
+    free = np.asarray(potential.grid.free, dtype=bool)
+    if state.shape != free.shape:
+        raise ValueError(f"map of {state.shape} cells under a potential of {free.shape}")
+    state[(state == 0) & ~free] = INFLATED
+    return _OnMap(potential, _Grid(state, free))
+
+
 def crop_box(potential, paths: Iterable = (), margin: int | None = None) -> Box:
     """The part of ``potential``'s map worth drawing: the free area and the paths.
 
@@ -192,7 +222,8 @@ def crop_box(potential, paths: Iterable = (), margin: int | None = None) -> Box:
     """
     grid = potential.grid
     h, w = grid.shape
-    mask = np.asarray(grid.free, dtype=bool) | (np.asarray(grid.state) == 0)
+    state = np.asarray(grid.state)
+    mask = np.asarray(grid.free, dtype=bool) | (state == 0) | (state == INFLATED)
     rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
     if rows.size == 0:
         return Box(0, h, 0, w)
@@ -455,8 +486,9 @@ def legend_for(sc: _Scene, cs, legend: str, marks):
     if legend == "none":
         return [], None
     unsolved = sc.shows("potential") and bool((sc.free & ~sc.solved).any())
+    inflated = sc.shows("map") and bool((np.asarray(sc.potential.grid.state) == INFLATED).any())
     named = sc.traces if sc.shows("paths") else []
-    blocks = legend_blocks(cs, unsolved, named, sc.size)
+    blocks = legend_blocks(cs, unsolved, named, sc.size, inflated=inflated)
     if not blocks:
         return [], None
     if legend == "below":

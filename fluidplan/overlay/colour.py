@@ -36,6 +36,10 @@ LUT.setflags(write=False)
 FREE_RGB = (255, 255, 255)
 OCCUPIED_RGB = (46, 46, 52)
 UNKNOWN_RGB = (158, 158, 170)
+#: Free cells of the map where a robot of the potential's radius does not fit.
+INFLATED_RGB = (206, 206, 216)
+#: The map-layer state of those cells (0 free, 1 occupied, 2 unknown as the grid's).
+INFLATED = 3
 #: Unsolved free cells: diagonal stripes of these two colours.
 UNSOLVED_RGB = ((250, 228, 228), (222, 120, 120))
 HALO_RGB = (25, 25, 25)

@@ -26,6 +26,8 @@ from ..core.shapes.footprint import polygon_at  # the overlay's one import of it
 from .colour import (
     FREE_RGB,
     HALO_RGB,
+    INFLATED,
+    INFLATED_RGB,
     OCCUPIED_RGB,
     UNKNOWN_RGB,
     UNSOLVED_RGB,
@@ -56,14 +58,17 @@ def _line_width(k: int) -> int:
 def map_canvas(state: np.ndarray, k: int, *, show: bool) -> np.ndarray:
     """The canvas at ``k`` pixels per cell: white, with the map's cells if ``show``.
 
-    ``state`` holds 0 (free, white), 1 (occupied, near black) and 2 (unknown,
-    grey) per cell.  Returns a C-contiguous ``(H k, W k, 3)`` uint8 array.
+    ``state`` holds 0 (free, white), 1 (occupied, near black), 2 (unknown,
+    grey) and 3 (free, but within the robot's radius of a wall: light grey;
+    see :func:`~fluidplan.overlay.on_map`) per cell.  Returns a C-contiguous
+    ``(H k, W k, 3)`` uint8 array.
     """
     canvas = np.empty(state.shape + (3,), dtype=np.uint8)
     canvas[:] = FREE_RGB
     if show:
         canvas[state == 1] = OCCUPIED_RGB
         canvas[state == 2] = UNKNOWN_RGB
+        canvas[state == INFLATED] = INFLATED_RGB
     return np.ascontiguousarray(upsample(canvas, k))
 
 

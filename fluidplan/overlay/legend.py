@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .colour import HALO_RGB, PALETTE, UNSOLVED_RGB, colormap, path_color
+from .colour import HALO_RGB, INFLATED_RGB, PALETTE, UNSOLVED_RGB, colormap, path_color
 from .raster import hatch
 
 __all__ = ["MAX_KEYED", "font", "font_size", "legend_blocks", "key_rows", "content_mask",
@@ -64,7 +64,7 @@ def _text_width(face):
 
 # -- the blocks -------------------------------------------------------------------------
 
-def legend_blocks(cs, unsolved: bool, traces, size) -> list:
+def legend_blocks(cs, unsolved: bool, traces, size, *, inflated: bool = False) -> list:
     """The legend's blocks, small RGBA images: the colour bar, then the swatches.
 
     Parameters
@@ -78,6 +78,9 @@ def legend_blocks(cs, unsolved: bool, traces, size) -> list:
         The paths drawn: keyed by :func:`key_rows`.
     size:
         ``(W, H)`` of the map image (sets the font size and the bar's width).
+    inflated:
+        Whether free cells within the robot's radius of a wall are drawn in
+        their own grey (a swatch says so).
     """
     W, H = size
     fs = font_size(W, H)
@@ -86,7 +89,8 @@ def legend_blocks(cs, unsolved: bool, traces, size) -> list:
     blocks = []
     if cs is not None:
         blocks.append(_colour_bar(cs, W, fs, face, text_w))
-    rows = [("hatch", "free, not solved (no goal)")] if unsolved else []
+    rows = [("inflated", "free, within the robot's radius of a wall")] if inflated else []
+    rows += [("hatch", "free, not solved (no goal)")] if unsolved else []
     rows += key_rows(traces)
     if rows:
         blocks.append(_swatches(rows, fs, face, text_w))
@@ -183,6 +187,9 @@ def _swatches(rows, fs: int, face, text_w):
             patch[~stripes] = UNSOLVED_RGB[0]
             im.paste(Image.fromarray(patch, "RGB"), (0, y + 1))
             d.rectangle([0, y + 1, sw - 1, y + fs], outline=(0, 0, 0, 255))
+        elif kind == "inflated":
+            d.rectangle([0, y + 1, sw - 1, y + fs], fill=(*INFLATED_RGB, 255),
+                        outline=(0, 0, 0, 255))
         elif kind == "cross":
             c, cx, cy = fs // 2 - 1, sw // 2, y + fs // 2 + 1
             for dy in (-c, c):

@@ -73,3 +73,45 @@ def test_a_cropped_path_is_drawn_on_its_cells():
         u, v = int((x - col0 + 0.5) * k), int((y - row0 + 0.5) * k)
         near = img[max(0, v - 1):v + 2, max(0, u - 1):u + 2].reshape(-1, 3)
         assert (near == colour).all(axis=1).any(), (x, y)
+
+
+def test_a_radius_potential_is_drawn_on_the_map_with_the_inflated_cells_grey():
+    """A potential solved for discs of radius 2 lives on their configuration space;
+    on_map draws the map's own walls, and its free cells where the disc does not fit
+    (an independent distance transform: centre nearer than 2 to a blocked square) in
+    their own grey, keyed in the legend."""
+    from scipy import ndimage
+
+    from fluidplan.overlay import on_map
+    from fluidplan.overlay.colour import FREE_RGB, INFLATED_RGB, OCCUPIED_RGB
+    from tests.builders import solved_on
+
+    free = np.ones((30, 40), dtype=bool)
+    free[0, :] = free[-1, :] = free[:, 0] = free[:, -1] = False
+    free[10:20, 15:22] = False
+    sol = solved_on(free, (24, 35), robot_radius=2.0)
+    assert not np.array_equal(sol.point.grid.free, free)   # the premise: a C-space
+    # the exact distance from a cell centre to the nearest blocked square
+    near = ndimage.distance_transform_edt(free) - 0.5
+    tight = free & (near < 2.0 - 1e-9)
+    inflated = free & ~sol.point.grid.free
+    assert np.array_equal(inflated & ~tight, np.zeros_like(free))
+    drawn = render_overlay(on_map(sol.point, sol.grid), scale=1, crop=False, layers="map",
+                           legend="none")
+    img = px(drawn.image)
+    assert np.all(img[~free] == OCCUPIED_RGB)
+    assert np.all(img[inflated] == INFLATED_RGB) and inflated.sum() > 100
+    assert np.all(img[free & ~inflated] == FREE_RGB)
+    # without on_map the inflated cells are drawn as walls, which the map does not have
+    plain = px(render_overlay(sol.point, scale=1, crop=False, layers="map",
+                              legend="none").image)
+    assert np.all(plain[inflated] == OCCUPIED_RGB)
+    # the legend says what the grey is
+    keyed = render_overlay(on_map(sol.point, sol.grid), scale=4, crop=False, layers="map",
+                           legend="below")
+    strip = px(keyed.image)[30 * 4:]
+    assert keyed.legend == "below" and np.all(strip == INFLATED_RGB, axis=-1).sum() > 20
+    bare = px(render_overlay(sol.point, scale=4, crop=False, layers="map,paths",
+                             legend="below").image)[30 * 4:]
+    assert not np.all(bare == INFLATED_RGB, axis=-1).any()
+    assert on_map(sol.point, None) is sol.point

@@ -61,9 +61,11 @@ def problem_from_map(loaded: LoadedMap, goal, *, frame: str | None = None,
 
 
 def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None,
-          shapes: Iterable[Shape] = ()) -> Solution:
-    """Solve the fluid model of a problem for every robot shape it holds (seed §1, §6, §7)."""
-    return _solve(problem, solver=solver, callback=callback, shapes=shapes)
+          shapes: Iterable[Shape] = (), goals: Iterable = ()) -> Solution:
+    """Solve the fluid model of a problem for every robot shape it holds (seed §1, §6, §7),
+    and for every goal: its sinks, its robots' own goals and ``goals`` (grid ``(x, y)``),
+    one solve each on the same map (the others are the solution's ``alternates``)."""
+    return _solve(problem, solver=solver, callback=callback, shapes=shapes, goals=goals)
 
 
 def solve_map(map_path, goal, **kwargs) -> Solution:

@@ -138,12 +138,8 @@ def plan_with_progress(planner, robots, *, quiet: bool = True, chunk: int = PLAN
     is planned, so a missing one is refused before any work.  The planner keeps
     its tracing state between chunks; the paths are the same as in one call.
     """
-    from ..core.planner import MissingShapeError
-
     robots = list(robots)
-    for rb in robots:
-        if rb.shape is not None and planner.solution.space(rb.shape) is None:
-            raise MissingShapeError(rb)
+    planner.check(robots)
     progress = Progress("planning", quiet=quiet)
     if len(robots) <= chunk or not progress.enabled:
         return planner.plan(robots)

@@ -6,29 +6,35 @@ import os
 from dataclasses import replace
 from pathlib import Path
 
-from ..api import problem_from_map, robots_from
+from ..api import robots_from
+from ..core.grid import Frame
 from ..core.problem import Endpoint, Problem
 from ..core.solution import Solution
 from ..errors import InputError
 from ..io.files import STDIN
 from ..io.maps import LoadedMap, load_map
 from ..io.potential_npz import load_solution as load_potential_file
-from ..io.scenario import Scenario, check_point_on_map, load_scenario
+from ..io.scenario import Scenario, goal_of, load_scenario
 from ..io.starts_csv import read_starts
 
 __all__ = ["resolve_problem", "refuse_overwrite_inputs", "collect_starts",
            "solution_and_scenario"]
 
 
-def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=None,
-                    tol=None, robot_radius=None
-                    ) -> tuple[Problem, Scenario | None, Path, list]:
-    """The problem of ``solve``: a map and/or a scenario, a goal ``(x, y)``, solver options.
+def resolve_problem(map_arg, scenario_arg, goals=(), *, source_model=None, solver=None,
+                    tol=None, robot_radius=None, goal_tolerance=None, starts_file=None
+                    ) -> tuple[Problem, Scenario | None, Path, list, list]:
+    """The problem of ``solve``: a map and/or a scenario, goals ``(x, y[, yaw])``, solver
+    options, the goal tolerance (frame units) and a start list whose goal columns add goals.
 
-    Returns ``(problem, scenario or None, map file, inputs)``; ``inputs`` are what
-    :func:`refuse_overwrite_inputs` must protect (the scenario, the maps loaded).
+    The first ``--goal`` is the problem's goal (it replaces the scenario's); the other
+    goals, the scenario's start list's and ``starts_file``'s are solved besides it.
+    Returns ``(problem, scenario or None, map file, inputs, further goals)``; ``inputs``
+    are what :func:`refuse_overwrite_inputs` must protect (the scenario, the maps
+    loaded), the further goals are grid ``(x, y)`` for :func:`fluidplan.api.solve`.
     """
     scenario = None
+    goals = tuple(goals or ())
     if scenario_arg is not None:
         scenario = load_scenario(scenario_arg)
         problem = scenario.problem
@@ -40,26 +46,46 @@ def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=No
             if other.grid.sha256 != scenario.grid.sha256:
                 raise InputError(f"MAP is not the scenario's map ({scenario.map.path}); give "
                                  "one or the other", path=map_arg)
-        if goal is not None:
-            try:
-                col, row = check_point_on_map(problem.grid, problem.frame, goal, "goal")
-            except InputError as exc:
-                raise InputError(exc.message, key="--goal", value=_text(goal),
-                                 path=scenario.map.path) from None
-            problem = replace(problem, sinks=(Endpoint(col, row, -1.0),))
+        grid_path = scenario.map.path
     else:
         if map_arg is None:
             raise InputError("give a MAP (image, ROS YAML or MovingAI .map) or -s SCENARIO")
-        if goal is None:
+        if not goals:
             raise InputError("without a scenario, --goal X,Y is required", key="--goal")
         loaded = load_map(map_arg)
         inputs = [loaded]
+        grid_path = map_path = loaded.path
+        problem = None
+    tolerance = goal_tolerance
+    if tolerance is None:
+        tolerance = 0.0 if problem is None else problem.goal_tolerance * problem.frame.cell_size
+    placed = []
+    for g in goals:
+        frame = problem.frame if problem is not None else Frame.for_grid(
+            loaded.grid, loaded.default_frame)
+        grid = problem.grid if problem is not None else loaded.grid
         try:
-            problem = problem_from_map(loaded, goal)
+            col, row, _ = goal_of(frame, grid, g, tolerance=tolerance)
         except InputError as exc:
-            raise InputError(exc.message, key="--goal", value=_text(goal),
-                             path=loaded.path) from None     # name the map the goal is off
-        map_path = loaded.path
+            raise InputError(exc.message, key="--goal", value=_text(g),
+                             path=grid_path) from None     # name the map the goal is off
+        placed.append((col, row))
+    if problem is None:
+        problem = Problem(
+            grid=loaded.grid, frame=Frame.for_grid(loaded.grid, loaded.default_frame),
+            sinks=(Endpoint(placed[0][0], placed[0][1], -1.0),))
+    elif placed:
+        problem = replace(problem, sinks=(Endpoint(placed[0][0], placed[0][1], -1.0),))
+    extra = list(placed[1:])
+    if scenario is not None:
+        extra += [r.goal for r in scenario.all_starts if r.goal is not None]
+    if starts_file is not None:
+        if str(starts_file) != STDIN:
+            inputs.append((Path(starts_file), "the start list"))
+        for r in read_starts(starts_file, problem.frame, grid=problem.grid,
+                             tolerance=tolerance):
+            if r.goal is not None:
+                extra.append(r.goal)
     kw = {}
     if solver is not None:
         kw["method"] = solver
@@ -75,7 +101,8 @@ def resolve_problem(map_arg, scenario_arg, goal, *, source_model=None, solver=No
         problem = replace(problem, source_model=source_model)
     if robot_radius is not None:
         problem = replace(problem, robot_radius=robot_radius / problem.frame.cell_size)
-    return problem, scenario, Path(map_path), inputs
+    problem = replace(problem, goal_tolerance=tolerance / problem.frame.cell_size)
+    return problem, scenario, Path(map_path), inputs, extra
 
 
 def check_radius(solution: Solution, frame, robot_radius, scenario, potential_path,
@@ -95,6 +122,26 @@ def check_radius(solution: Solution, frame, robot_radius, scenario, potential_pa
                      f"robot radius {have:g}; solve for it with: fluidplan solve{scen} "
                      f"--robot-radius {want * frame.cell_size:g} -o {potential_path}",
                      path=potential_path)
+
+
+def check_tolerance(solution: Solution, frame, goal_tolerance, scenario, potential_path,
+                    scenario_path) -> None:
+    """A goal tolerance asked for (``--goal-tolerance``, or the scenario's) must be the one
+    the potential was solved with: it places the sinks, and ``plan --reuse`` never solves."""
+    if goal_tolerance is not None:
+        want, where = goal_tolerance / frame.cell_size, "--goal-tolerance"
+    elif scenario is not None:
+        want, where = scenario.problem.goal_tolerance, "goal_tolerance"
+    else:
+        return
+    have = solution.tolerance
+    if abs(want - have) <= 1e-9 * max(1.0, want):
+        return
+    scen = f" -s {scenario_path}" if scenario_path else " MAP --goal X,Y"
+    raise InputError(f"{where} is {want * frame.cell_size:g} but the potential was solved with "
+                     f"goal tolerance {have * frame.cell_size:g}; plan --reuse never solves: "
+                     f"fluidplan solve{scen} --goal-tolerance {want * frame.cell_size:g} "
+                     f"-o {potential_path}", path=potential_path)
 
 
 def _text(point) -> str:
@@ -168,12 +215,22 @@ def refuse_overwrite_inputs(outputs, inputs) -> None:
             outs.add(ino)
 
 
-def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
-    """Every start to plan: the scenario's robots and starts, ``--starts`` and ``--start``."""
+def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start", solution=None,
+                   goal_tolerance=None):
+    """Every start to plan: the scenario's robots and starts, ``--starts`` and ``--start``.
+
+    With the ``solution`` planned on, the goal columns of ``--starts`` are checked on its
+    map (off it, or on an obstacle without a goal tolerance, is an error naming the line).
+    """
     starts = list(scenario.all_starts) if scenario is not None else []
     taken = {r.name for r in starts}
     if starts_file is not None:
-        extra = read_starts(starts_file, frame, taken=taken)
+        tol = goal_tolerance
+        if tol is None:
+            tol = (scenario.problem.goal_tolerance * frame.cell_size if scenario is not None
+                   else (solution.tolerance * frame.cell_size if solution is not None else 0.0))
+        extra = read_starts(starts_file, frame, taken=taken,
+                            grid=None if solution is None else solution.grid, tolerance=tol)
         starts.extend(extra)
         taken |= {r.name for r in extra}
     for n, point in enumerate(start_args or (), start=1):
@@ -189,8 +246,8 @@ def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start"):
     return starts
 
 
-def solution_and_scenario(potential_path, scenario_path, *, agree: bool = False
-                          ) -> tuple[Solution, Scenario | None, object]:
+def solution_and_scenario(potential_path, scenario_path, *, agree: bool = False,
+                          goal_tolerance=None) -> tuple[Solution, Scenario | None, object]:
     """Load a saved solution and, if given, the scenario it must have been solved for.
 
     Returns ``(solution, scenario or None, frame)``: the scenario's frame when
@@ -203,7 +260,7 @@ def solution_and_scenario(potential_path, scenario_path, *, agree: bool = False
     if scenario_path is None:
         solution = load_potential_file(potential_path)[0]
         return solution, None, solution.frame
-    scen = load_scenario(scenario_path)
+    scen = load_scenario(scenario_path, goal_tolerance=goal_tolerance)
 
     def same_map(meta: dict) -> None:
         if meta.get("map_sha256") != scen.grid.sha256:
@@ -241,8 +298,14 @@ def check_agreement(solution: Solution, scen: Scenario, potential_path) -> None:
     if want.source_model != have.source_model:
         raise refuse("source_model", f"source_model {want.source_model}",
                      f"source_model {have.source_model}")
-    if _endpoint_set(want.sinks) != _endpoint_set(have.sinks):
-        key = "goal" if len(want.sinks) == 1 and want.sinks[0].rate == -1.0 else "sinks"
+    one = len(want.sinks) == 1 and want.sinks[0].rate == -1.0
+    if one and solution.for_goal((want.sinks[0].x, want.sinks[0].y)) is None:
+        have_goals = [_nums(scen.frame.from_grid(*s.goal)) for s in solution.by_goal]
+        raise refuse("goal", f"goal {_endpoints(scen.frame, want.sinks)}",
+                     "goal " + (have_goals[0] if len(have_goals) == 1 else
+                                "[" + ", ".join(have_goals) + "]"))
+    if not one and _endpoint_set(want.sinks) != _endpoint_set(have.sinks):
+        key = "sinks"
         raise refuse(key, f"{key} {_endpoints(scen.frame, want.sinks)}",
                      f"{key} {_endpoints(scen.frame, have.sinks)}")
     if (want.source_model == "point" and want.sources

@@ -12,15 +12,44 @@ from __future__ import annotations
 
 from ..core.solution import Solution
 
-__all__ = ["solver_notices", "planner_notices"]
+__all__ = ["solver_notices", "planner_notices", "goal_notices"]
 
 
 def _potentials(solution: Solution):
-    yield "the potential", solution.point
-    for space in solution.shapes.values():
-        if space.potential is not None:
-            shape = space.shape.describe()["type"]
-            yield f"the potential of the {shape} robot's configuration space", space.potential
+    several = len(solution.by_goal) > 1
+    for sol in solution.by_goal:
+        where = ""
+        if several:
+            x, y = sol.frame.from_grid(*sol.goal)
+            where = f" of goal [{float(x):g}, {float(y):g}]"
+        yield f"the potential{where}", sol.point
+        for space in sol.shapes.values():
+            if space.potential is not None:
+                shape = space.shape.describe()["type"]
+                yield (f"the potential{where} of the {shape} robot's configuration space",
+                       space.potential)
+
+
+def goal_notices(solution: Solution) -> list[str]:
+    """One sentence per goal a goal tolerance moved: where it was asked, where it went."""
+    out = []
+    frame = solution.frame
+    for sol in solution.by_goal:
+        ax, ay = sol.goal
+        moved = [("", s) for s in sol.point.sinks] if sol.requested is not None else []
+        for space in sol.shapes.values():
+            sink = space.sink
+            if sink is not None and (sink.x, sink.y) != (ax, ay) and (
+                    not moved or (sink.x, sink.y) != (moved[0][1].x, moved[0][1].y)):
+                moved.append((f" for the {space.shape.describe()['type']} robot", sink))
+        for who, sink in moved:
+            gx, gy = (float(v) for v in frame.from_grid(ax, ay))
+            sx, sy = (float(v) for v in frame.from_grid(sink.x, sink.y))
+            d = frame.length_from_grid(((sink.x - ax) ** 2 + (sink.y - ay) ** 2) ** 0.5)
+            out.append(f"goal [{gx:g}, {gy:g}]{who}: the robot does not fit there; the sink "
+                       f"moved to [{sx:g}, {sy:g}], {float(d):.3g} away (goal tolerance "
+                       f"{frame.length_from_grid(sol.tolerance):g})")
+    return out
 
 
 def solver_notices(solution: Solution) -> list[str]:

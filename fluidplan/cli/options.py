@@ -24,6 +24,7 @@ from ..io.starts_csv import MAX_COORDINATE
 
 __all__ = ["debug_option", "json_option", "quiet_option", "scenario_option", "solver_options",
            "planner_option", "max_memory_option", "goal_option", "start_option",
+           "goal_tolerance_option",
            "robot_radius_option", "clearance_option", "spacing_option", "planner_overrides",
            "parse_point", "parse_size", "NUMBER", "png_output"]
 
@@ -97,7 +98,7 @@ def _special_file(path) -> bool:
 
 
 def _goal(ctx, param, value):
-    return None if value is None else parse_point(value, "--goal", allow_theta=False)
+    return tuple(parse_point(v, "--goal", allow_theta=True) for v in value or ())
 
 
 def _starts(ctx, param, value):
@@ -167,8 +168,12 @@ max_memory_option = click.option(
     help="Refuse a job whose estimated memory exceeds SIZE (e.g. 4G, 500M). "
          "Default: the memory available on this machine.")
 goal_option = click.option(
-    "--goal", metavar="X,Y", default=None, callback=_goal,
-    help="The sink, in the map's frame (grid: column,row; ROS: world metres).")
+    "--goal", "goal", metavar="X,Y[,YAW]", multiple=True, callback=_goal,
+    help="The sink, in the map's frame (grid: column,row; ROS: world metres). Repeat it to "
+         "solve several goals of the map into one potential.npz (the first is the default "
+         "goal of starts without their own); --starts with goal_x,goal_y columns adds "
+         "theirs. YAW (radians on a world-frame map, degrees on a grid) is kept for the "
+         "default goal's robots and does not change the solve.")
 start_option = click.option(
     "--start", "start_args", multiple=True, metavar="X,Y[,THETA]", callback=_starts,
     help="A start in the map's frame; repeatable.")
@@ -199,6 +204,13 @@ spacing_option = click.option(
     "--spacing", type=NUMBER, default=None, metavar="D", callback=_length("--spacing"),
     help="Poses at most D apart along every path (map units). Default: one cell.")
 
+
+goal_tolerance_option = click.option(
+    "--goal-tolerance", "goal_tolerance", type=NUMBER, default=None, metavar="T",
+    callback=_length("--goal-tolerance"),
+    help="A goal on an obstacle (or where the robot does not fit) moves to the nearest "
+         "cell within T (map units) where it fits, and the outputs say where. Default: "
+         "the scenario's goal_tolerance, else 0: such a goal is an error (exit 2).")
 
 def planner_overrides(planner, frame, *, clearance=None, spacing=None):
     """``planner`` with the command line's ``--clearance`` and ``--spacing`` (frame units)."""

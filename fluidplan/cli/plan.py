@@ -12,6 +12,7 @@ from ..io.atomic import output_batch, preflight_outputs
 from .console import warn
 from .inputs import (
     check_radius,
+    check_tolerance,
     collect_starts,
     refuse_overwrite_inputs,
     solution_and_scenario,
@@ -20,6 +21,7 @@ from .notices import planner_notices
 from .options import (
     clearance_option,
     debug_option,
+    goal_tolerance_option,
     json_option,
     max_memory_option,
     planner_option,
@@ -48,10 +50,13 @@ Examples:
 @scenario_option
 @start_option
 @click.option("--starts", "starts_file", type=click.Path(dir_okay=False, path_type=str),
-              default=None, help="CSV of starts with a header: x,y[,theta][,name]; - reads "
-                                 "it from standard input.")
+              default=None, help="CSV of starts with a header: x,y[,theta][,name]"
+                                 "[,goal_x,goal_y[,goal_theta]]; a start with goal columns "
+                                 "goes to its own goal, which the potential must hold "
+                                 "(solve --starts adds them); - reads it from standard input.")
 @planner_option
 @robot_radius_option
+@goal_tolerance_option
 @clearance_option
 @spacing_option
 @click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
@@ -63,18 +68,25 @@ Examples:
 @json_option
 @quiet_option
 @debug_option
-def command(potential_path, scenario, start_args, starts_file, method, robot_radius, clearance,
-            spacing, outdir, overlay, max_memory, as_json, quiet):
+def command(potential_path, scenario, start_args, starts_file, method, robot_radius,
+            goal_tolerance, clearance, spacing, outdir, overlay, max_memory, as_json, quiet):
     """Trace a path from every start down a saved potential, without solving again.
 
     Starts come from --start, --starts and the scenario's robots and starts.
     Exit 0 when every path reached its goal, 3 when some did not (summary.csv
     says why: unreachable, start_blocked, stuck, no_feasible_pose).
+
+    A goal (the scenario's, a robot's own, a goal column of --starts), a shape,
+    source model, frame or goal tolerance the potential was not solved for is
+    exit 2, naming it and the solve command that adds it.
     """
     t0 = time.perf_counter()
-    solution, scen, frame = solution_and_scenario(potential_path, scenario, agree=True)
+    solution, scen, frame = solution_and_scenario(potential_path, scenario, agree=True,
+                                                  goal_tolerance=goal_tolerance)
     check_radius(solution, frame, robot_radius, scen, potential_path, scenario)
-    starts = collect_starts(frame, scen, start_args, starts_file)
+    check_tolerance(solution, frame, goal_tolerance, scen, potential_path, scenario)
+    starts = collect_starts(frame, scen, start_args, starts_file, solution=solution,
+                            goal_tolerance=goal_tolerance)
     if not starts:
         raise InputError("no starts: give --start X,Y, --starts FILE.csv, or a scenario "
                          "with robots or starts")
@@ -90,7 +102,8 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
             warn(n)
     guard_plan_memory(solution, starts, max_memory, spacing=planner.spacing)
     paths = plan_robots(solution, starts, planner, speed, potential_path=potential_path,
-                        scenario_path=scenario, quiet=quiet or as_json)
+                        scenario_path=scenario, quiet=quiet or as_json,
+                        starts_file=starts_file)
     # all of paths.csv, summary.csv and the overlay, or none; stdout first (see run)
     with output_batch():
         rows, outputs = write_plan_files(out, paths, solution, frame, overlay)

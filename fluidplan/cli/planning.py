@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..core.path import PlannedPath, Status
-from ..core.planner import MissingShapeError, Planner
+from ..core.planner import MissingGoalError, MissingShapeError, Planner
 from ..core.problem import PlannerOptions, SpeedOptions
 from ..core.solution import Solution
 from ..errors import InputError
@@ -39,16 +39,29 @@ def planner_options(scenario, method: str | None, frame, *, clearance=None, spac
 
 
 def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: SpeedOptions, *,
-                potential_path=None, scenario_path=None, quiet=True) -> list[PlannedPath]:
-    """Plan every robot; a shape the saved solution lacks names the command that adds it.
-    Progress on stderr (a terminal, not ``quiet``) for many starts."""
+                potential_path=None, scenario_path=None, quiet=True, starts_file=None
+                ) -> list[PlannedPath]:
+    """Plan every robot; a shape or goal the saved solution lacks names the command that
+    adds it.  Progress on stderr (a terminal, not ``quiet``) for many starts."""
+    out = potential_path or "potential.npz"
     try:
         return plan_with_progress(Planner(solution, planner, speed), robots, quiet=quiet)
     except MissingShapeError as exc:
         scen = scenario_path or "SCENARIO.yaml"
-        out = potential_path or "potential.npz"
         raise InputError(f"{exc.message}; solve for it with: fluidplan solve -s {scen} -o {out}",
                          path=potential_path) from None
+    except MissingGoalError as exc:
+        frame = solution.frame
+        if scenario_path is not None:
+            how = f"-s {scenario_path}"
+        else:
+            how = "MAP " + " ".join(
+                "--goal " + ",".join(f"{float(v):g}" for v in frame.from_grid(*s.goal))
+                for s in solution.by_goal)
+        if starts_file is not None:
+            how += f" --starts {starts_file}"
+        raise InputError(f"{exc.message}; plan --reuse never solves: add it with: fluidplan "
+                         f"solve {how} -o {out}", path=potential_path) from None
 
 
 def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=None) -> tuple[

@@ -14,10 +14,11 @@ from ..io.atomic import output_batch, preflight_outputs
 from ..io.scenario import load_scenario
 from .console import Progress, warn
 from .inputs import refuse_overwrite_inputs
-from .notices import planner_notices, solver_notices
+from .notices import goal_notices, planner_notices, solver_notices
 from .options import (
     clearance_option,
     debug_option,
+    goal_tolerance_option,
     json_option,
     max_memory_option,
     quiet_option,
@@ -40,20 +41,24 @@ Examples:
               default="out", show_default=True,
               help="Folder for potential.npz, paths.csv, summary.csv and overlay.png.")
 @robot_radius_option
+@goal_tolerance_option
 @clearance_option
 @spacing_option
 @max_memory_option
 @json_option
 @quiet_option
 @debug_option
-def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_json, quiet):
+def command(scenario, outdir, robot_radius, goal_tolerance, clearance, spacing, max_memory,
+            as_json, quiet):
     """Solve the scenario's potential, plan every robot and start, draw the overlay.
 
     Writes OUTDIR/potential.npz, paths.csv, summary.csv and overlay.png.  Exit 0
-    when every path reached its goal, 3 when some did not.
+    when every path reached its goal, 3 when some did not.  Robots and starts
+    with their own goal (robots[].goal, goal_x,goal_y in the start list) each
+    go to it: one solve per distinct goal, all in the one potential.npz.
     """
     t0 = time.perf_counter()
-    scen = load_scenario(scenario)
+    scen = load_scenario(scenario, goal_tolerance=goal_tolerance)
     starts = list(scen.all_starts)
     if not starts:
         raise InputError("the scenario has no robots and no starts to plan", path=scenario,
@@ -68,7 +73,8 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
     guard_memory(problem, max_memory)
     progress = Progress("solving", quiet=quiet or as_json)
     try:
-        solution = solve(problem, callback=progress)
+        solution = solve(problem, callback=progress,
+                         goals=[r.goal for r in scen.starts if r.goal is not None])
     except InputError as exc:               # e.g. Eq. (2) per region (seed's point model)
         raise exc.at(path=scenario) from None
     except ConvergenceError as exc:
@@ -78,9 +84,9 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
     planner, speed = planner_options(scen, None, scen.frame, clearance=clearance,
                                      spacing=spacing, radius=solution.radius)
     if not quiet:
-        for n in solver_notices(solution) + planner_notices(planner, starts,
-                                                              clearance=clearance,
-                                                              spacing=spacing):
+        notes = solver_notices(solution) + goal_notices(solution)
+        for n in notes + planner_notices(planner, starts, clearance=clearance,
+                                         spacing=spacing):
             warn(n)
     paths = plan_robots(solution, starts, planner, speed, quiet=quiet or as_json)
     # the four outputs of a run are committed together, or none; stdout is written first,

@@ -17,7 +17,7 @@ from scipy import ndimage
 
 from ..errors import InputError
 from .clearance import ClearanceMap
-from .grid import cells_of, wrap_degrees
+from .grid import cell_of, cells_of, wrap_degrees
 from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
@@ -45,7 +45,7 @@ from .tracing import (
     walk_streamlines,
 )
 
-__all__ = ["Planner", "plan", "BATCH", "MissingShapeError"]
+__all__ = ["Planner", "plan", "BATCH", "MissingShapeError", "MissingGoalError"]
 
 #: Starts are traced in batches of this many (bounds the history arrays).
 BATCH = 4096
@@ -58,6 +58,19 @@ class MissingShapeError(InputError):
         self.robot = robot
         super().__init__(f"the potential was not solved for the shape of robot {robot.name!r} "
                          f"({robot.shape.describe()})")
+
+
+class MissingGoalError(InputError):
+    """A robot's own goal was not solved for (the solution holds no potential of it)."""
+
+    def __init__(self, robot: Robot, frame=None) -> None:
+        self.robot = robot
+        x, y = robot.goal
+        if frame is not None:
+            x, y = (float(v) for v in frame.from_grid(x, y))
+        self.goal_text = f"{x:g},{y:g}"
+        super().__init__(f"the potential was not solved for the goal [{x:g}, {y:g}] of robot "
+                         f"{robot.name!r}")
 
 
 class Planner:
@@ -82,7 +95,8 @@ class Planner:
         self._centre_fields: dict[tuple[int, float], DescentField] = {}
         self._shaped: dict[tuple, tuple] = {}
         self._cmap: ClearanceMap | None = None
-        self._certificates: dict[float, DiscCertificate] = {}
+        self._certificates: dict[tuple, DiscCertificate] = {}
+        self._goal_planners: dict[int, Planner] = {}
 
     @property
     def clearance_map(self) -> ClearanceMap:
@@ -139,13 +153,49 @@ class Planner:
                 self.options.clearance)
         return got
 
+    def for_goal(self, robot: Robot) -> Planner:
+        """The planner of the robot's own goal (this one for the solution's goal), sharing
+        this one's options; a goal the solution lacks is :class:`MissingGoalError`."""
+        sol = self.solution.for_goal(robot.goal)
+        if sol is None:
+            raise MissingGoalError(robot, self.solution.frame)
+        if sol is self.solution:
+            return self
+        got = self._goal_planners.get(id(sol))
+        if got is None:
+            got = self._goal_planners[id(sol)] = Planner(sol, self._asked, self.speed)
+            got._cmap = self._cmap if self._cmap is not None else self.clearance_map
+        return got
+
+    def check(self, robots: Sequence[Robot]) -> None:
+        """Refuse robots this solution cannot plan before any is planned: a goal or a shape
+        it was not solved for."""
+        for rb in robots:
+            sol = self.solution.for_goal(rb.goal)
+            if sol is None:
+                raise MissingGoalError(rb, self.solution.frame)
+            if rb.shape is not None and sol.space(rb.shape) is None:
+                raise MissingShapeError(rb)
+
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
-        """A :class:`PlannedPath` for every robot (grid frame), in order."""
+        """A :class:`PlannedPath` for every robot (grid frame), in order: each robot on the
+        solution of its own goal."""
+        self.check(robots)
+        groups: dict[int, tuple[Planner, list[int]]] = {}
+        for i, rb in enumerate(robots):
+            pl = self.for_goal(rb)
+            groups.setdefault(id(pl), (pl, []))[1].append(i)
+        if len(groups) == 1 and id(self) in groups:
+            return self._plan_own(robots)
+        out: list[PlannedPath | None] = [None] * len(robots)
+        for pl, idx in groups.values():
+            for i, p in zip(idx, pl._plan_own([robots[i] for i in idx]), strict=True):
+                out[i] = p
+        return out  # type: ignore[return-value]
+
+    def _plan_own(self, robots: Sequence[Robot]) -> list[PlannedPath]:
         t0 = time.perf_counter()
         point = self.solution.point
-        for rb in robots:
-            if rb.shape is not None and self.solution.space(rb.shape) is None:
-                raise MissingShapeError(rb)
         field = self.field(point)
         method = self.options.method
         h, w = field.shape
@@ -178,9 +228,32 @@ class Planner:
         for i, p in zip(todo, self._plan_discs(point, [robots[i] for i in todo],
                                                 self.solution.radius), strict=True):
             results[i] = p
-        for p in results:
+        for rb, p in zip(robots, results, strict=True):
             p.info.setdefault("planner_seconds", time.perf_counter() - t0)
+            self._mark_goal(rb, p)
         return results  # type: ignore[return-value]
+
+    def _goal_sink(self, rb: Robot):
+        """The sink a robot descends to: its shape's (a goal tolerance may place it apart
+        from the point robots'), else the point potential's strongest."""
+        if rb.shape is not None:
+            space = self.solution.space(rb.shape)
+            if space is not None and space.sink is not None:
+                return space.sink
+        return min(self.solution.point.sinks, key=lambda e: e.rate)
+
+    def _mark_goal(self, rb: Robot, p: PlannedPath) -> None:
+        """Every path names the goal it went to: the goal as asked, or where a goal
+        tolerance moved it (the sink), with the goal as asked in ``info``."""
+        if len(self.solution.point.sinks) != 1:
+            return
+        asked = rb.goal if rb.goal is not None else self.solution.goal
+        sink = self._goal_sink(rb)
+        if cell_of(*asked) == sink.cell:
+            p.goal = (float(asked[0]), float(asked[1]))
+        else:
+            p.goal = (sink.x, sink.y)
+            p.info["goal_requested"] = (float(asked[0]), float(asked[1]))
 
     # -- point robots and discs ----------------------------------------------------------
     def _plan_discs(self, potential: Potential | None, robots: list[Robot], radius: float,
@@ -363,7 +436,7 @@ class Planner:
             space = self.solution.space(robot.shape)
             cs = ConfigurationSpace(self.solution.grid.free, robot.shape, tables=space.tables,
                                     cfree=space.cfree)
-            distance = goal_distance(cs, self.solution.point.sinks[0].cell)
+            distance = goal_distance(cs, self._goal_sink(robot).cell)
             # the complete search keeps the clearance the robot's circumscribed disc would
             # (Nav2's inflation of the centre's distance), where the space allows
             rc = float(cs.fp.radius)
@@ -456,11 +529,12 @@ class Planner:
         """The robot on its circumscribed disc's path (:mod:`.shapes.certificate`), or None
         where that disc does not connect its start to the goal."""
         rc = float(fp.radius)
-        cert = self._certificates.get(rc)
+        sink = self._goal_sink(rb)
+        cert = self._certificates.get((rc, sink))
         if cert is None:
             clearance = self._asked.for_radius(self.solution.frame, rc).clearance
-            cert = self._certificates[rc] = DiscCertificate(
-                self.clearance_map, self.solution.point.sinks[0], rc, clearance)
+            cert = self._certificates[(rc, sink)] = DiscCertificate(
+                self.clearance_map, sink, rc, clearance)
         got = cert.poses(rb.x, rb.y, rb.theta, self.options.spacing)
         if got is None:
             return None
@@ -483,7 +557,7 @@ class Planner:
         spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
                                 field.reference_gradient, self.solution.frame.cell_size)
         clear = footprint_clearance(self.solution.grid.free, fp.outline, x, y, th)
-        sink = self.solution.point.sinks[0]
+        sink = self._goal_sink(rb)
         return PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
                            speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
                            seconds=seconds, min_clearance=clear, fallbacks=searches,

@@ -80,7 +80,10 @@ class Robot:
     """A start to plan from: a point robot, or a shaped one with a heading.
 
     ``x, y`` in the grid frame; ``theta`` in degrees in the grid frame
-    (counter-clockwise on screen), or ``None`` when not given.
+    (counter-clockwise on screen), or ``None`` when not given.  ``goal`` is the
+    robot's own goal ``(x, y)`` in the grid frame (``None``: the problem's
+    sinks), ``goal_theta`` the heading it should end in (grid degrees, or
+    ``None``: whatever heading it arrives in).
     """
 
     name: str
@@ -88,6 +91,8 @@ class Robot:
     y: float
     theta: float | None = None
     shape: Shape | None = None
+    goal: tuple[float, float] | None = None
+    goal_theta: float | None = None
 
     @property
     def cell(self) -> tuple[int, int]:
@@ -211,11 +216,16 @@ class Problem:
     robots: tuple[Robot, ...] = ()
     #: The radius (cells) of the point robots: they plan as discs that keep it from walls.
     robot_radius: float = 0.0
+    #: How far (cells) a goal may move to the nearest cell where the robot fits (0: not).
+    goal_tolerance: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.robot_radius) and self.robot_radius >= 0):
             raise InputError("must be a number of at least 0", key="robot.radius",
                              value=self.robot_radius)
+        if not (math.isfinite(self.goal_tolerance) and self.goal_tolerance >= 0):
+            raise InputError("must be a number of at least 0", key="goal_tolerance",
+                             value=self.goal_tolerance)
         if self.source_model not in SOURCE_MODELS:
             raise InputError(f"must be one of {', '.join(SOURCE_MODELS)}",
                              key="source_model", value=self.source_model)

@@ -14,19 +14,26 @@ never solves).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import ModelError
 from .clearance import lattice_field
-from .grid import Frame, OccupancyGrid
+from .grid import Frame, OccupancyGrid, cell_of
 from .potential import Potential, solve_potential
-from .problem import Problem, SolverOptions
+from .problem import Endpoint, Problem, SolverOptions
 from .shapes.cspace import ConfigurationSpace, CspaceTables
 from .shapes.shape import Shape
 
-__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space", "centre_space"]
+__all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space", "centre_space",
+           "snap_goal", "same_goal"]
+
+def same_goal(a, b) -> bool:
+    """Whether two goals ``(x, y)`` (grid frame) are the same goal: in the same cell (the
+    solver sees cells, so one solve serves both)."""
+    return cell_of(float(a[0]), float(a[1])) == cell_of(float(b[0]), float(b[1]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +51,17 @@ class ShapeSpace:
     potential: Potential | None
     reason: str = ""
     tables: CspaceTables | None = None
+    #: What another goal's solve reuses (not saved): where a disc may end (the centres
+    #: keeping its radius; ``None`` for other shapes: ``cfree``) and the grid of ``cfree``.
+    ends: np.ndarray | None = field(default=None, repr=False)
+    cgrid: OccupancyGrid | None = field(default=None, repr=False)
+
+    @property
+    def sink(self) -> Endpoint | None:
+        """The strongest sink of the shape's potential (``None`` when it was not solved)."""
+        if self.potential is None:
+            return None
+        return min(self.potential.sinks, key=lambda e: e.rate)
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,12 +70,50 @@ class Solution:
 
     ``radius`` (cells) is the point robots': ``point`` is solved where a disc of
     it fits, on the map ``map_grid`` (``point.grid`` when the radius is 0).
+
+    One solution is one goal.  The solutions of the other goals solved on the
+    same map (robots' own goals) are its ``alternates``; :meth:`for_goal` finds
+    the one of a goal.  ``requested`` is the goal as asked when a goal
+    tolerance moved the sink off it (``None``: the sink is the goal asked for),
+    ``tolerance`` that tolerance (cells).
     """
 
     point: Potential
     shapes: dict[tuple, ShapeSpace] = field(default_factory=dict)
     radius: float = 0.0
     map_grid: OccupancyGrid | None = None
+    alternates: tuple[Solution, ...] = ()
+    requested: tuple[float, float] | None = None
+    tolerance: float = 0.0
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        """The goal this solution was solved for, as asked (grid frame): the requested
+        point, else its strongest sink."""
+        if self.requested is not None:
+            return self.requested
+        s = min(self.point.sinks, key=lambda e: e.rate)
+        return (s.x, s.y)
+
+    @property
+    def by_goal(self) -> tuple[Solution, ...]:
+        """This solution and its alternates: one per goal solved."""
+        return (self,) + tuple(self.alternates)
+
+    def for_goal(self, goal) -> Solution | None:
+        """The solution of ``goal`` (grid ``(x, y)``; ``None``: this one's own), or ``None``
+        when that goal was not solved.  A goal matches the point asked for or, when there
+        is one sink, that sink."""
+        if goal is None:
+            return self
+        for sol in self.by_goal:
+            if sol.requested is not None and same_goal(sol.requested, goal):
+                return sol
+            sinks = sol.point.sinks
+            if sol.requested is None and len(sinks) == 1 and same_goal(
+                    (sinks[0].x, sinks[0].y), goal):
+                return sol
+        return None
 
     @property
     def grid(self) -> OccupancyGrid:
@@ -109,60 +165,178 @@ def centre_space(lattice: np.ndarray, radius: float) -> np.ndarray:
 
 def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
                 solver: SolverOptions | None = None, callback=None,
-                clearance: np.ndarray | None = None) -> ShapeSpace:
+                clearance: np.ndarray | None = None, base: ShapeSpace | None = None,
+                goal=None, tolerance: float = 0.0) -> ShapeSpace:
     """The configuration space of ``shape`` on the map ``grid``, and its potential.
 
     A circle's space is a disc's (from ``clearance``, the exact clearance of the
     half-cell lattice, :func:`~.clearance.lattice_field`); other shapes get their pose
-    lattice's tables.
+    lattice's tables.  ``base``, a space of the same shape solved for another goal,
+    gives them instead (they do not depend on the goal).  With a ``tolerance``
+    (cells) and the goal ``goal`` asked for, a goal where the robot does not fit
+    moves to the nearest cell within it where it does (:func:`snap_goal`).
     """
-    ends = None
-    if shape.kind == "circle":
+    if base is not None:
+        cfree, tables, cgrid = base.cfree, base.tables, base.cgrid
+        ends = base.ends
+    elif shape.kind == "circle":
         lat = lattice_field(grid.free) if clearance is None else clearance
         cfree = disc_space(lat, shape.radius)
         ends = centre_space(lat, shape.radius)
-        tables = None
+        tables, cgrid = None, None
     else:
         cs = ConfigurationSpace(grid.free, shape)
-        cfree = cs.cfree
+        cfree, ends, cgrid = cs.cfree, None, None
         tables = None if cs.too_big else cs.tables
-    sinks = tuple(s for s in point.sinks if (cfree if ends is None else ends)[s.cell])
+    fits = cfree if ends is None else ends
+    sinks = tuple(s for s in point.sinks if fits[s.cell])
+    if not sinks and tolerance > 0 and goal is not None:
+        moved = snap_goal(fits, goal, tolerance)
+        if moved is not None:
+            sinks = (Endpoint(moved[0], moved[1], -1.0),)
     if not sinks:
-        return ShapeSpace(shape, cfree, None, "the robot fits in no heading at the goal", tables)
-    problem = Problem(grid=grid.with_free(cfree), frame=point.frame, sinks=sinks,
-                      source_model="distributed")
-    return ShapeSpace(shape, cfree, solve_potential(problem, solver=solver, callback=callback),
-                      tables=tables)
+        why = "the robot fits in no heading at the goal"
+        if tolerance > 0:
+            why += " nor anywhere within the goal tolerance"
+        return _space(shape, cfree, None, why, tables, ends, cgrid)
+    cgrid = cgrid if cgrid is not None else grid.with_free(cfree)
+    problem = Problem(grid=cgrid, frame=point.frame, sinks=sinks, source_model="distributed")
+    return _space(shape, cfree, solve_potential(problem, solver=solver, callback=callback),
+                  "", tables, ends, cgrid)
+
+
+def _space(shape, cfree, potential, reason, tables, ends, cgrid) -> ShapeSpace:
+    if cgrid is None and potential is not None:
+        cgrid = potential.grid
+    return ShapeSpace(shape, cfree, potential, reason, tables, ends=ends, cgrid=cgrid)
+
+
+def snap_goal(space: np.ndarray, goal, tolerance: float) -> tuple[float, float] | None:
+    """The goal ``(x, y)`` (grid frame) if its cell is in ``space``, else the centre of the
+    nearest cell of ``space`` within ``tolerance`` (cells) of it (ties: the lower row, then
+    column), else ``None``."""
+    x, y = float(goal[0]), float(goal[1])
+    h, w = space.shape
+    r, c = cell_of(x, y)
+    if 0 <= r < h and 0 <= c < w and space[r, c]:
+        return x, y
+    t = float(tolerance)
+    r0, r1 = max(int(math.floor(y - t)), 0), min(int(math.ceil(y + t)), h - 1)
+    c0, c1 = max(int(math.floor(x - t)), 0), min(int(math.ceil(x + t)), w - 1)
+    if r0 > r1 or c0 > c1:
+        return None
+    rr, cc = np.nonzero(space[r0:r1 + 1, c0:c1 + 1])
+    if rr.size == 0:
+        return None
+    rr, cc = rr + r0, cc + c0
+    d = np.hypot(cc - x, rr - y)
+    ok = d <= t
+    if not ok.any():
+        return None
+    rr, cc, d = rr[ok], cc[ok], d[ok]
+    best = np.lexsort((cc, rr, d))[0]
+    return float(cc[best]), float(rr[best])
 
 
 def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=None,
-          shapes=()) -> Solution:
-    """Solve the fluid model of ``problem`` (seed §1, §6) for every robot it holds.
+          shapes=(), goals=(), on_goal=None) -> Solution:
+    """Solve the fluid model of ``problem`` (seed §1, §6) for every robot and goal it holds.
 
     The point potential, then the configuration space and potential of each
-    distinct shape among ``problem.robots`` and ``shapes``.
+    distinct shape among ``problem.robots`` and ``shapes``, for the problem's
+    sinks and then for every other goal: the robots' own goals and ``goals``
+    (grid ``(x, y)``).  What does not depend on the goal is built once: the
+    clearance, the spaces of the discs and shapes, their grids and graphs, and
+    the multigrid hierarchy of each (:func:`.solvers.multigrid.reuse_hierarchies`).
+    The other goals' solutions are the first's ``alternates``.  ``on_goal(i, n)``,
+    if given, is called before the solve of goal ``i`` of ``n``.
     """
+    from .solvers.multigrid import reuse_hierarchies
+
     opts = solver or problem.solver
     grid = problem.grid
     wanted = [r.shape for r in problem.robots if r.shape is not None] + list(shapes)
+    extra: list[tuple[float, float]] = []
+    for g in [r.goal for r in problem.robots if r.goal is not None] + [tuple(g) for g in goals]:
+        if not any(same_goal(g, h) for h in extra):
+            extra.append((float(g[0]), float(g[1])))
+    default = _default_goal(problem)
+    extra = [g for g in extra if default is None or not same_goal(g, default)]
+    if extra and problem.source_model == "point" and problem.sources:
+        raise ModelError("explicit 'sources' balance the scenario's sinks only; robots with "
+                         "their own goals need source_model: distributed", key="sources")
     clearance = None
     if problem.robot_radius > 0 or any(s.kind == "circle" for s in wanted):
         clearance = lattice_field(grid.free)
-    point_problem = problem
+    space = ends = None
+    point_grid = grid
     if problem.robot_radius > 0:
-        cfree = disc_space(clearance, problem.robot_radius)
+        space = disc_space(clearance, problem.robot_radius)
         ends = centre_space(clearance, problem.robot_radius)
-        off = [s for s in problem.sinks if not ends[s.cell]]
-        if off:
-            raise ModelError(f"the goal is closer than the robot radius to a wall: a disc of "
-                             f"radius {problem.robot_radius:g} cells does not fit there",
-                             key="robot.radius", value=problem.robot_radius)
-        point_problem = replace(problem, grid=grid.with_free(cfree))
-    point = solve_potential(point_problem, solver=opts, callback=callback)
-    spaces: dict[tuple, ShapeSpace] = {}
-    for shape in wanted:
-        if shape.key not in spaces:
-            spaces[shape.key] = solve_shape(grid, point, shape, solver=opts, callback=callback,
-                                            clearance=clearance)
-    return Solution(point, spaces, radius=problem.robot_radius,
-                    map_grid=grid if problem.robot_radius > 0 else None)
+        point_grid = grid.with_free(space)
+    tol = problem.goal_tolerance
+    bases: dict[tuple, ShapeSpace] = {}
+    out: list[Solution] = []
+    with reuse_hierarchies():
+        jobs = [(problem.sinks, default)] + [((Endpoint(x, y, -1.0),), (x, y)) for x, y in extra]
+        for i, (sinks, goal) in enumerate(jobs):
+            if on_goal is not None:
+                on_goal(i, len(jobs))
+            sinks, requested = _placed_sinks(problem, sinks, grid.free if ends is None
+                                             else ends, tol)
+            robots = problem.robots if i == 0 else tuple(
+                r for r in problem.robots if r.goal is not None and same_goal(r.goal, goal))
+            point_problem = replace(problem, grid=point_grid, sinks=sinks, robots=robots)
+            point = solve_potential(point_problem, solver=opts, callback=callback)
+            spaces: dict[tuple, ShapeSpace] = {}
+            for shape in wanted:
+                if shape.key not in spaces:
+                    got = solve_shape(grid, point, shape, solver=opts, callback=callback,
+                                      clearance=clearance, base=bases.get(shape.key),
+                                      goal=goal, tolerance=tol)
+                    bases.setdefault(shape.key, got)
+                    spaces[shape.key] = got
+            out.append(Solution(point, spaces, radius=problem.robot_radius,
+                                map_grid=grid if problem.robot_radius > 0 else None,
+                                requested=requested, tolerance=tol))
+    return replace(out[0], alternates=tuple(out[1:]))
+
+
+def _default_goal(problem: Problem) -> tuple[float, float] | None:
+    """The problem's own goal: its one sink's point (``None`` for several sinks)."""
+    if len(problem.sinks) != 1:
+        return None
+    return (problem.sinks[0].x, problem.sinks[0].y)
+
+
+def _placed_sinks(problem: Problem, sinks, fits: np.ndarray, tol: float):
+    """The sinks to solve for, and the goal as asked when a tolerance moved it (else None).
+
+    A sink where the point robots do not fit (on an obstacle; for a radius, closer than it
+    to a wall) moves to the nearest cell within the tolerance where they do; without one,
+    or with none within it, it is an error."""
+    out = []
+    requested = None
+    for s in sinks:
+        if _on(fits, s.cell) and fits[s.cell]:
+            out.append(s)
+            continue
+        moved = snap_goal(fits, (s.x, s.y), tol) if tol > 0 else None
+        if moved is None:
+            where = (f"a disc of radius {problem.robot_radius:g} cells does not fit there"
+                     if problem.robot_radius > 0 else "it lies on an obstacle")
+            within = f" nor within the goal tolerance of {tol:g} cells" if tol > 0 else ""
+            if problem.robot_radius > 0:
+                raise ModelError(f"the goal is closer than the robot radius to a wall: "
+                                 f"{where}{within}", key="robot.radius",
+                                 value=problem.robot_radius)
+            raise ModelError(f"the goal (cell col={s.cell[1]}, row={s.cell[0]}) cannot be "
+                             f"reached: {where}{within}", key="goal", value=[s.x, s.y])
+        out.append(Endpoint(moved[0], moved[1], s.rate))
+        requested = (s.x, s.y) if len(sinks) == 1 else None
+    return tuple(out), requested
+
+
+def _on(mask: np.ndarray, cell) -> bool:
+    r, c = cell
+    return 0 <= r < mask.shape[0] and 0 <= c < mask.shape[1]

@@ -157,6 +157,14 @@ def summary_rows(paths, frame: Frame, default_goal=None) -> list[dict]:
             "reason": "" if reached else p.reason,
         })
         rows[-1]["travel_seconds"] = rows[-1]["seconds"]
+        # where a goal tolerance moved the goal: the goal as asked (goal_x, goal_y are
+        # where the path went); JSON only, summary.csv keeps SPEC's columns
+        asked = p.info.get("goal_requested")
+        if asked is not None:
+            ax, ay = (float(v) for v in frame.from_grid(*asked))
+            asked = [round(ax, xy), round(ay, xy)]
+        rows[-1]["goal_requested"] = asked
+        rows[-1]["goal_moved"] = asked is not None
     return rows
 
 

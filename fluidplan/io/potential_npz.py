@@ -11,6 +11,15 @@ H x W, its configuration space) and, when a goal cell lies in it,
 cells, and in frame units), the hashes of both arrays, its sinks and how its
 solve went.  ``plan --reuse`` needs nothing else.
 
+A file may hold several goals of one map (robots with their own goals): the
+first is the one above; each further goal ``j`` adds ``goal<j>_phi`` (its
+point potential) and ``goal<j>_shape<i>_phi`` (shape ``i``'s, on the same
+configuration space, which is stored once).  ``meta.goals`` lists every goal,
+the first included: where it was asked for (``asked``; ``null`` when the
+sink is the goal itself), its sinks, and for the further ones their hashes and
+solve facts.  A file without ``meta.goals`` is a one-goal file, as written
+before; a reader that does not know ``goal<j>`` members sees the first goal.
+
 Loading never unpickles, reads every array header before any data, refuses a
 member that declares another shape than ``meta.shape`` before allocating it,
 and refuses anything truncated, foreign, tampered with (the map against
@@ -26,6 +35,7 @@ import math
 import re
 import zipfile
 import zlib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +68,7 @@ MAX_META_BYTES = 64 * 2**20
 INFO_KEYS = ("solver", "requested", "iterations", "residual", "tol", "stop", "seconds",
              "constant", "regions")
 _SHAPE_MEMBER = re.compile(r"shape(\d+)_(cfree|phi|open|band|bits)")
+_GOAL_MEMBER = re.compile(r"goal([1-9]\d*)_(?:shape(\d+)_)?phi")
 #: The members of a shape that are map-sized (the others are sized by meta).
 _MAP_SIZED = ("cfree", "phi")
 
@@ -136,7 +147,40 @@ def solution_meta(solution: Solution, *, map_path=None, extra: dict | None = Non
         meta["point_cfree_sha256"] = mask_digest(solution.point.grid.free)
     meta["shapes"] = [_shape_meta(i, space, solution.frame)
                       for i, space in enumerate(solution.shapes.values())]
+    meta["goal_tolerance"] = solution.tolerance * solution.frame.cell_size
+    meta["goals"] = [_goal_meta(j, sol, solution) for j, sol in enumerate(solution.by_goal)]
     return meta
+
+
+def _goal_meta(j: int, sol: Solution, first: Solution) -> dict:
+    """One goal's entry of ``meta.goals``: where it was asked for and where its sinks are;
+    a further goal's also the hashes and solve facts of its potentials."""
+    frame = sol.frame
+    entry: dict = {"index": j, "sinks": [_endpoint_json(e, frame) for e in sol.point.sinks],
+                   "asked": None}
+    if sol.requested is not None:
+        x, y = frame.from_grid(*sol.requested)
+        entry["asked"] = {"x": float(x), "y": float(y), "col": sol.requested[0],
+                              "row": sol.requested[1]}
+    gx, gy = frame.from_grid(*sol.goal)
+    entry["goal"] = [float(gx), float(gy)]
+    if j == 0:
+        return entry
+    pot = sol.point
+    entry.update(phi_sha256=phi_digest(pot.phi), solved_cells=int(pot.solved.sum()),
+                 **{k: pot.info[k] for k in INFO_KEYS if k in pot.info})
+    shapes = []
+    for i, key in enumerate(first.shapes):
+        space = sol.shapes[key]
+        item = {"index": i, "solved": space.potential is not None, "reason": space.reason}
+        if space.potential is not None:
+            sp = space.potential
+            item.update(sinks=[_endpoint_json(e, frame) for e in sp.sinks],
+                        phi_sha256=phi_digest(sp.phi), solved_cells=int(sp.solved.sum()),
+                        **{k: sp.info[k] for k in INFO_KEYS if k in sp.info})
+        shapes.append(item)
+    entry["shapes"] = shapes
+    return entry
 
 
 def save_solution(path, solution: Solution, *, map_path=None, extra: dict | None = None) -> dict:
@@ -158,6 +202,13 @@ def save_solution(path, solution: Solution, *, map_path=None, extra: dict | None
         if space.potential is not None:
             arrays[f"shape{i}_phi"] = np.ascontiguousarray(space.potential.phi,
                                                            dtype=np.float64)
+    for j, sol in enumerate(solution.alternates, start=1):
+        arrays[f"goal{j}_phi"] = np.ascontiguousarray(sol.point.phi, dtype=np.float64)
+        for i, key in enumerate(solution.shapes):
+            space = sol.shapes[key]
+            if space.potential is not None:
+                arrays[f"goal{j}_shape{i}_phi"] = np.ascontiguousarray(space.potential.phi,
+                                                                       dtype=np.float64)
     with atomic_write(path, "wb") as fh:
         np.savez(fh, **arrays, meta=np.array(text))
     return meta
@@ -295,6 +346,8 @@ def _members(path: Path, zf: zipfile.ZipFile) -> dict[str, _Member]:
             out[key] = _Member(path, zf, name, key, _ARRAYS[key])
         elif (m := _SHAPE_MEMBER.fullmatch(key)) is not None:
             out[key] = _Member(path, zf, name, key, _SHAPE_DTYPES[m.group(2)])
+        elif _GOAL_MEMBER.fullmatch(key) is not None:
+            out[key] = _Member(path, zf, name, key, np.dtype(np.float64))
     return out
 
 
@@ -554,8 +607,111 @@ def load_solution(path, *, expect=None) -> tuple[Solution, dict]:
         grid, point, radius = _point_potential(path, meta, members["phi"], free, state,
                                                members)
         spaces = _shape_spaces(path, members, meta, point, grid)
-    return Solution(point, spaces, radius=radius,
-                    map_grid=grid if radius > 0 else None), meta
+        first = Solution(point, spaces, radius=radius, map_grid=grid if radius > 0 else None,
+                         requested=_requested(path, meta, 0),
+                         tolerance=_tolerance(path, meta, point.frame))
+        others = _goal_solutions(path, members, meta, first)
+    return replace(first, alternates=others), meta
+
+
+def _goals_meta(path, meta: dict) -> list:
+    goals = meta.get("goals")
+    if goals is None:
+        return []
+    if not isinstance(goals, list) or not goals:
+        raise _fail(path, "meta.goals must be a non-empty list")
+    for j, g in enumerate(goals):
+        if not isinstance(g, dict) or g.get("index") != j:
+            raise _fail(path, f"meta.goals[{j}] must be an object with index {j}")
+    return goals
+
+
+def _requested(path, meta: dict, j: int) -> tuple[float, float] | None:
+    goals = _goals_meta(path, meta)
+    if not goals:
+        return None
+    req = goals[j].get("asked")
+    if req is None:
+        return None
+    if not isinstance(req, dict):
+        raise _fail(path, f"meta.goals[{j}].asked must be an object or null")
+    for k in ("col", "row"):
+        v = req.get(k)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise _fail(path, f"meta.goals[{j}].asked.{k} must be a finite number")
+    return float(req["col"]), float(req["row"])
+
+
+def _tolerance(path, meta: dict, frame: Frame) -> float:
+    if meta.get("goal_tolerance") is None:
+        return 0.0
+    _meta_number(path, meta, "goal_tolerance", minimum=0)
+    return float(meta["goal_tolerance"]) / frame.cell_size
+
+
+def _goal_solutions(path: Path, members: dict[str, _Member], meta: dict, first: Solution
+                    ) -> tuple[Solution, ...]:
+    """The further goals of the file (``meta.goals[1:]``), each array checked against its
+    hash and to be finite exactly on the free regions of its sinks."""
+    goals = _goals_meta(path, meta)
+    extra = {k for k in members if _GOAL_MEMBER.fullmatch(k)}
+    shapes = list(first.shapes.values())
+    out = []
+    used = set()
+    for j in range(1, len(goals)):
+        g, where = goals[j], f"meta.goals[{j}]"
+        key = f"goal{j}_phi"
+        if key not in members:
+            raise _fail(path, f"{where} has no array {key!r}")
+        if not isinstance(g.get("phi_sha256"), str):
+            raise _fail(path, f"{where}.phi_sha256 must be a string")
+        sinks_json = g.get("sinks")
+        if not isinstance(sinks_json, list) or not sinks_json:
+            raise _fail(path, f"{where}.sinks must be a non-empty list")
+        _check_endpoints(path, sinks_json, f"{where}.sinks")
+        sinks = tuple(_endpoint_from(e) for e in sinks_json)
+        pgrid = first.point.grid
+        phi = members[key].read()
+        used.add(key)
+        _check_solved(path, phi, pgrid.free, sinks, pgrid, g["phi_sha256"], repr(key))
+        point = Potential(phi=phi, grid=pgrid, frame=first.frame, sinks=sinks,
+                          source_model=first.point.source_model,
+                          info={k: g[k] for k in INFO_KEYS if k in g})
+        entries = g.get("shapes", [])
+        if not isinstance(entries, list) or len(entries) != len(shapes):
+            raise _fail(path, f"{where}.shapes must list the file's {len(shapes)} shapes")
+        spaces = {}
+        for i, (base, e) in enumerate(zip(shapes, entries, strict=True)):
+            if not isinstance(e, dict) or e.get("index") != i or not isinstance(
+                    e.get("solved"), bool) or not isinstance(e.get("reason"), str):
+                raise _fail(path, f"{where}.shapes[{i}] must be {{index: {i}, solved, reason}}")
+            potential = None
+            skey = f"goal{j}_shape{i}_phi"
+            if e["solved"] != (skey in members):
+                raise _fail(path, f"{where}.shapes[{i}].solved is {e['solved']} but the array "
+                                  f"{skey!r} is {'missing' if e['solved'] else 'there'}")
+            if e["solved"]:
+                got = e.get("sinks")
+                if not isinstance(got, list) or not got or not isinstance(
+                        e.get("phi_sha256"), str):
+                    raise _fail(path, f"{where}.shapes[{i}] needs sinks and phi_sha256")
+                _check_endpoints(path, got, f"{where}.shapes[{i}].sinks")
+                ssinks = tuple(_endpoint_from(x) for x in got)
+                cgrid = first.grid.with_free(base.cfree)
+                sphi = members[skey].read()
+                used.add(skey)
+                _check_solved(path, sphi, base.cfree, ssinks, cgrid, e["phi_sha256"],
+                              repr(skey))
+                potential = Potential(phi=sphi, grid=cgrid, frame=first.frame, sinks=ssinks,
+                                      source_model="distributed",
+                                      info={k: e[k] for k in INFO_KEYS if k in e})
+            spaces[base.shape.key] = ShapeSpace(base.shape, base.cfree, potential,
+                                                e["reason"], base.tables)
+        out.append(Solution(point, spaces, radius=first.radius, map_grid=first.map_grid,
+                            requested=_requested(path, meta, j), tolerance=first.tolerance))
+    if extra - used:
+        raise _fail(path, f"{sorted(extra - used)[0]!r} belongs to no goal of meta.goals")
+    return tuple(out)
 
 
 def _check_memory(path: Path, members: dict[str, _Member]) -> None:

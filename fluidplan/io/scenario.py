@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,16 +34,17 @@ from .names import check_name
 from .starts_csv import read_starts
 from .yaml_lines import YamlDoc, load_yaml
 
-__all__ = ["Scenario", "load_scenario", "check_point_on_map"]
+__all__ = ["Scenario", "load_scenario", "check_point_on_map", "goal_of"]
 
 TOP_KEYS = ("version", "map", "frame", "resolution", "origin", "occupancy", "goal", "sinks",
-            "sources", "source_model", "solver", "planner", "speed", "robots", "starts", "robot")
+            "sources", "source_model", "solver", "planner", "speed", "robots", "starts", "robot",
+            "goal_tolerance")
 OCCUPANCY_KEYS = ("negate", "occupied_thresh", "free_thresh", "unknown", "mode")
 SOLVER_KEYS = ("method", "tol", "omega", "max_iter", "levels", "stop", "mu")
 PLANNER_KEYS = ("method", "rho", "tighten", "max_steps", "clearance", "spacing")
 ROBOT_DEFAULT_KEYS = ("radius",)
 SPEED_KEYS = ("alpha", "min", "max", "accel")
-ROBOT_KEYS = ("name", "start", "shape")
+ROBOT_KEYS = ("name", "start", "shape", "goal")
 ENDPOINT_KEYS = ("at", "rate")
 #: No scenario number is larger than this in size (metres, cells, rates, iterations...):
 #: beyond it, squares and coordinate conversions overflow float64.
@@ -145,8 +146,10 @@ class _Reader:
         return tuple(self.number(v, tuple(key) + (i,)) for i, v in enumerate(value))
 
 
-def check_point_on_map(grid, frame: Frame, xy, what: str) -> tuple[float, float]:
-    """Convert a frame point to grid coordinates; raise if it is off the map or blocked."""
+def check_point_on_map(grid, frame: Frame, xy, what: str, *, blocked_ok: bool = False
+                       ) -> tuple[float, float]:
+    """Convert a frame point to grid coordinates; raise if it is off the map or blocked
+    (with ``blocked_ok``, a goal a tolerance may move, only off the map)."""
     col, row = (float(v) for v in frame.to_grid(xy[0], xy[1]))
     if not (math.isfinite(col) and math.isfinite(row)):
         raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
@@ -155,10 +158,22 @@ def check_point_on_map(grid, frame: Frame, xy, what: str) -> tuple[float, float]
     if not grid.in_bounds(r, c):
         raise InputError(f"{what} is off the map ({grid.width} x {grid.height} cells)",
                          value=list(xy))
-    if not grid.free[r, c]:
+    if not grid.free[r, c] and not blocked_ok:
         raise InputError(f"{what} lies on an obstacle (cell col={c}, row={r})",
                          value=list(xy))
     return col, row
+
+
+def goal_of(frame: Frame, grid, value, *, tolerance: float = 0.0, what: str = "goal"
+            ) -> tuple[float, float, float | None]:
+    """A goal ``(x, y)`` or ``(x, y, yaw)`` in ``frame`` -> grid ``(col, row, theta)``, the
+    heading in grid degrees (``None`` when not given); off the map, or on an obstacle
+    without a ``tolerance``, is an :class:`InputError`."""
+    if len(value) not in (2, 3):
+        raise InputError(f"{what} must be [x, y] or [x, y, yaw]", value=list(value))
+    col, row = check_point_on_map(grid, frame, value[:2], what, blocked_ok=tolerance > 0)
+    theta = float(frame.theta_to_grid(value[2])) if len(value) == 3 else None
+    return col, row, theta
 
 
 def _shape(rd: _Reader, value, key, cell_size: float) -> Shape:
@@ -376,7 +391,8 @@ def _file_path(rd: _Reader, value, key, what: str) -> Path:
     return Path(value)
 
 
-def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
+def _robots(rd: _Reader, data: dict, grid, frame: Frame, tolerance: float = 0.0
+            ) -> list[Robot]:
     robots_raw = data.get("robots")
     robots_raw = [] if robots_raw is None else robots_raw
     if not isinstance(robots_raw, list):
@@ -406,12 +422,24 @@ def _robots(rd: _Reader, data: dict, grid, frame: Frame) -> list[Robot]:
         if "shape" in item and item["shape"] is not None:
             shape = _shape(rd, item["shape"], k + ("shape",), frame.cell_size)
             _check_fits(rd, shape, grid, k + ("shape",), frame)
-        robots.append(Robot(name=name, x=col, y=row, theta=theta, shape=shape))
+        goal = goal_theta = None
+        if item.get("goal") is not None:
+            g = rd.point(item["goal"], k + ("goal",), allow_theta=True)
+            try:
+                gx, gy, goal_theta = goal_of(frame, grid, g, tolerance=tolerance)
+            except InputError as exc:
+                raise rd.fail(exc.message, k + ("goal",), list(g)) from None
+            goal = (gx, gy)
+        robots.append(Robot(name=name, x=col, y=row, theta=theta, shape=shape, goal=goal,
+                            goal_theta=goal_theta))
     return robots
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a version-1 scenario; the map is loaded with it."""
+def load_scenario(path: str | Path, *, goal_tolerance: float | None = None) -> Scenario:
+    """Read and validate a version-1 scenario; the map is loaded with it.
+
+    ``goal_tolerance`` (frame units), when given, replaces the scenario's
+    ``goal_tolerance`` (the command line's ``--goal-tolerance``)."""
     path = Path(path)
     doc = load_yaml(path, ScenarioError, "scenario")
     rd = _Reader(doc)
@@ -427,16 +455,50 @@ def load_scenario(path: str | Path) -> Scenario:
     loaded, frame = _load_map_for(rd, data, path.parent)
     grid = loaded.grid
 
+    tolerance = 0.0
+    if data.get("goal_tolerance") is not None:
+        tolerance = rd.number(data["goal_tolerance"], ("goal_tolerance",), lo=0.0)
+    if goal_tolerance is not None:
+        tolerance = float(goal_tolerance)
+    robots = _robots(rd, data, grid, frame, tolerance)
+
+    starts: tuple[Robot, ...] = ()
+    starts_path = None
+    if "starts" in data:
+        starts_path = _file_path(rd, data["starts"], ("starts",),
+                                 "a CSV file with columns x,y[,theta][,name]"
+                                 "[,goal_x,goal_y[,goal_theta]]")
+        if not starts_path.is_absolute():
+            starts_path = Path(os.path.normpath(path.parent / starts_path))
+        starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots),
+                                   grid=grid, tolerance=tolerance))
+
     if "goal" in data and "sinks" in data:
         raise rd.fail("give either 'goal' or 'sinks', not both", ("sinks",))
+    default_theta = None
     if "goal" in data:
-        xy = rd.point(data["goal"], ("goal",))
-        col, row = _on_map(rd, grid, frame, xy, ("goal",), "goal")
+        xy = rd.point(data["goal"], ("goal",), allow_theta=True)
+        try:
+            col, row, default_theta = goal_of(frame, grid, xy, tolerance=tolerance)
+        except InputError as exc:
+            raise rd.fail(exc.message, ("goal",), list(xy)) from None
         sinks = [Endpoint(col, row, -1.0)]
     elif "sinks" in data:
         sinks = _endpoints(rd, data["sinks"], ("sinks",), grid, frame, -1)
     else:
-        raise rd.fail("missing 'goal: [x, y]' (or 'sinks:')")
+        own = [r for r in robots + list(starts) if r.goal is not None]
+        if not own or len(own) < len(robots) + len(starts):
+            lacking = next((r.name for r in robots + list(starts) if r.goal is None), None)
+            hint = (f" (robot {lacking!r} has no goal of its own)" if own and lacking
+                    else "")
+            raise rd.fail(f"missing 'goal: [x, y]' (or 'sinks:'), needed unless every robot "
+                          f"and start has its own goal{hint}")
+        sinks = [Endpoint(own[0].goal[0], own[0].goal[1], -1.0)]
+    if default_theta is not None:       # the default goal's heading, for who has no goal
+        robots = [r if r.goal is not None else replace(r, goal_theta=default_theta)
+                  for r in robots]
+        starts = tuple(r if r.goal is not None else replace(r, goal_theta=default_theta)
+                       for r in starts)
 
     model = "distributed"
     if "source_model" in data:
@@ -457,21 +519,11 @@ def load_scenario(path: str | Path) -> Scenario:
     radius = 0.0
     if "radius" in robot:
         radius = rd.number(robot["radius"], ("robot", "radius"), lo=0.0) / frame.cell_size
-    robots = _robots(rd, data, grid, frame)
-
-    starts: tuple[Robot, ...] = ()
-    starts_path = None
-    if "starts" in data:
-        starts_path = _file_path(rd, data["starts"], ("starts",),
-                                 "a CSV file with columns x,y[,theta][,name]")
-        if not starts_path.is_absolute():
-            starts_path = Path(os.path.normpath(path.parent / starts_path))
-        starts = tuple(read_starts(starts_path, frame, taken=set(r.name for r in robots)))
-
     try:
         problem = Problem(grid=grid, frame=frame, sinks=tuple(sinks), sources=tuple(sources),
                           source_model=model, solver=solver_opts, planner=planner_opts,
-                          speed=speed_opts, robots=tuple(robots), robot_radius=radius)
+                          speed=speed_opts, robots=tuple(robots), robot_radius=radius,
+                          goal_tolerance=tolerance / frame.cell_size)
     except InputError as exc:
         raise rd.fail(exc.message, tuple((exc.key or "").split(".")) if exc.key else ()) \
             from None

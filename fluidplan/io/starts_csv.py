@@ -1,7 +1,10 @@
 """Start lists in, path tables out.
 
 Start CSV: a header naming the columns ``x,y[,theta][,name]`` (any order),
-then one start per line in the scenario's frame.  Non-numeric values,
+then one start per line in the scenario's frame.  ``goal_x,goal_y`` (both or
+neither) and ``goal_theta`` give a start its own goal and the heading to end
+in; a blank goal cell is the scenario's default goal.  A goal off the map (or,
+without a goal tolerance, on an obstacle) is an error naming its line.  Non-numeric values,
 missing columns and duplicate names are errors that give the line number.
 Starts off the map or on an obstacle are *not* errors: the planner gives
 them a status and plans every other start.
@@ -23,7 +26,8 @@ from .numbers import parse_number
 
 __all__ = ["read_starts", "parse_starts_text", "START_COLUMNS", "MAX_COORDINATE"]
 
-START_COLUMNS = ("x", "y", "theta", "name")
+START_COLUMNS = ("x", "y", "theta", "name", "goal_x", "goal_y", "goal_theta")
+COLUMNS_TEXT = "x,y[,theta][,name][,goal_x,goal_y[,goal_theta]]"
 #: The largest coordinate we accept (beyond it, frame conversions overflow float64).
 MAX_COORDINATE = 1e15
 #: The largest start list read (tens of millions of starts).
@@ -46,11 +50,14 @@ def _number(text: str, column: str, line: int, path) -> float:
 
 
 def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
-                      prefix: str = "start") -> list[Robot]:
-    """Parse start-CSV text into point robots in grid coordinates."""
+                      prefix: str = "start", grid=None, tolerance: float = 0.0) -> list[Robot]:
+    """Parse start-CSV text into point robots in grid coordinates.
+
+    ``grid``, when given, is the map each goal must lie on (free, unless a goal
+    ``tolerance`` > 0 may move it)."""
     numbered = _numbered_rows(text, path)
     if not numbered:
-        raise StartsError("start list is empty (expected a header x,y[,theta][,name])",
+        raise StartsError(f"start list is empty (expected a header {COLUMNS_TEXT})",
                           path=path)
     header_line, header = numbered[0]
     cols = [c.strip().lower() for c in header]
@@ -58,14 +65,18 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
         if c not in START_COLUMNS:
             hint = " (is the header line missing?)" if _looks_numeric(c) else ""
             shown = c if len(c) <= 40 else c[:37] + "..."
-            raise StartsError(f"unknown column {shown!r}; columns are x,y[,theta][,name]{hint}",
+            raise StartsError(f"unknown column {shown!r}; columns are {COLUMNS_TEXT}{hint}",
                               path=path, line=header_line)
     if len(set(cols)) != len(cols):
         raise StartsError("a column is named twice in the header", path=path, line=header_line)
     for need in ("x", "y"):
         if need not in cols:
-            raise StartsError(f"missing column {need!r}; columns are x,y[,theta][,name]",
+            raise StartsError(f"missing column {need!r}; columns are {COLUMNS_TEXT}",
                               path=path, line=header_line)
+    if ("goal_x" in cols) != ("goal_y" in cols) or ("goal_theta" in cols
+                                                    and "goal_x" not in cols):
+        raise StartsError("goal columns come as goal_x,goal_y[,goal_theta]", path=path,
+                          line=header_line)
     index = {c: i for i, c in enumerate(cols)}
     names: dict[str, int] = {}
     taken = set(taken)
@@ -98,8 +109,47 @@ def parse_starts_text(text: str, frame: Frame, *, path=None, taken=(),
         if not (math.isfinite(col) and math.isfinite(rowc)):
             raise StartsError("the start lies too far off the map to convert to cells",
                               path=path, line=line, value=[x, y])
-        out.append(Robot(name=name, x=float(col), y=float(rowc), theta=theta))
+        goal, goal_theta = _goal(row, index, frame, grid, tolerance, line, path)
+        out.append(Robot(name=name, x=float(col), y=float(rowc), theta=theta, goal=goal,
+                         goal_theta=goal_theta))
     return out
+
+
+def _goal(row, index, frame: Frame, grid, tolerance: float, line: int, path):
+    """A row's own goal ``(col, row)`` and heading (grid degrees), each ``None`` if blank."""
+    if "goal_x" not in index:
+        return None, None
+    texts = {c: row[index[c]].strip() for c in ("goal_x", "goal_y", "goal_theta")
+             if c in index}
+    if not texts["goal_x"] and not texts["goal_y"]:
+        if texts.get("goal_theta"):
+            raise StartsError("goal_theta needs goal_x and goal_y on the same line",
+                              path=path, line=line, value=texts["goal_theta"])
+        return None, None
+    for c in ("goal_x", "goal_y"):
+        if not texts[c]:
+            raise StartsError(f"column {c!r} is empty but the other goal column is not",
+                              path=path, line=line)
+    gx = _number(texts["goal_x"], "goal_x", line, path)
+    gy = _number(texts["goal_y"], "goal_y", line, path)
+    theta = None
+    if texts.get("goal_theta"):
+        theta = _number(texts["goal_theta"], "goal_theta", line, path)
+    if grid is None:
+        col, rowc = frame.to_grid(gx, gy)
+        if not (math.isfinite(col) and math.isfinite(rowc)):
+            raise StartsError("the goal lies too far off the map to convert to cells",
+                              path=path, line=line, value=[gx, gy])
+        goal = (float(col), float(rowc))
+        return goal, None if theta is None else float(frame.theta_to_grid(theta))
+    from .scenario import goal_of
+
+    try:
+        col, rowc, gth = goal_of(frame, grid, (gx, gy) if theta is None else (gx, gy, theta),
+                                 tolerance=tolerance)
+    except InputError as exc:
+        raise StartsError(exc.message, path=path, line=line, value=[gx, gy]) from None
+    return (col, rowc), gth
 
 
 def _numbered_rows(text: str, path) -> list[tuple[int, list[str]]]:
@@ -133,11 +183,13 @@ def _looks_numeric(text: str) -> bool:
         return False
 
 
-def read_starts(path: str | Path, frame: Frame, *, taken=()) -> list[Robot]:
+def read_starts(path: str | Path, frame: Frame, *, taken=(), grid=None,
+                tolerance: float = 0.0) -> list[Robot]:
     """Read a start CSV file (see the module docstring); ``-`` is standard input."""
     text = read_text(path, StartsError, "start list", limit=MAX_STARTS_BYTES,
                      allow_stdin=True)
     shown = "<stdin>" if str(path) == STDIN else path
-    return parse_starts_text(text, frame, path=shown, taken=taken)
+    return parse_starts_text(text, frame, path=shown, taken=taken, grid=grid,
+                             tolerance=tolerance)
 
 

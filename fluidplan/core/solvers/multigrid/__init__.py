@@ -16,6 +16,10 @@ two behind the solvers' common interface.
 
 from __future__ import annotations
 
+import hashlib
+from contextlib import contextmanager
+from contextvars import ContextVar
+
 import numpy as np
 
 from ...problem import SolverOptions
@@ -23,7 +27,8 @@ from ..interface import RegionGraph, SolveResult
 from .build import build_hierarchy
 from .hierarchy import SEED_SCHEDULE, Hierarchy, Schedule
 
-__all__ = ["build_hierarchy", "Hierarchy", "Schedule", "SEED_SCHEDULE", "solve", "MAX_ITER"]
+__all__ = ["build_hierarchy", "Hierarchy", "Schedule", "SEED_SCHEDULE", "solve", "MAX_ITER",
+           "reuse_hierarchies"]
 
 #: Flexible CG steps allowed when ``options.max_iter`` is not set.
 MAX_ITER = 300
@@ -32,7 +37,46 @@ MAX_ITER = 300
 def solve(graph: RegionGraph, f: np.ndarray, options: SolverOptions, *,
           callback=None) -> SolveResult:
     """Flexible CG preconditioned by the K-cycle of a hierarchy built for ``graph``."""
-    h = build_hierarchy(graph.rows, graph.cols, graph.edges)
+    h = _hierarchy(graph)
     x, iterations = h.solve(f, tol=options.tol, maxiter=options.max_iter or MAX_ITER,
                             callback=callback)
     return SolveResult(x=x, iterations=iterations, levels=h.info)
+
+
+#: The hierarchies built inside :func:`reuse_hierarchies`, by their graph's digest.
+_REUSED: ContextVar[dict | None] = ContextVar("fluidplan_hierarchies", default=None)
+
+
+@contextmanager
+def reuse_hierarchies():
+    """Within this block, a hierarchy is built once per graph and reused by every later
+    solve on the same graph (the same cells and edges).
+
+    The Neumann Laplacian and so its hierarchy do not depend on the sources and
+    sinks: every goal solved on one map (or one configuration space) shares them.
+    Outside the block nothing is kept, so memory is freed with the solve.
+    """
+    if _REUSED.get() is not None:       # nested: the outer block keeps them
+        yield
+        return
+    token = _REUSED.set({})
+    try:
+        yield
+    finally:
+        _REUSED.reset(token)
+
+
+def _hierarchy(graph: RegionGraph) -> Hierarchy:
+    cache = _REUSED.get()
+    if cache is None:
+        return build_hierarchy(graph.rows, graph.cols, graph.edges)
+    h = hashlib.blake2b(digest_size=20)
+    for a in (graph.rows, graph.cols, graph.edges):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    key = h.hexdigest()
+    got = cache.get(key)
+    if got is None:
+        got = cache[key] = build_hierarchy(graph.rows, graph.cols, graph.edges)
+    return got

@@ -24,7 +24,7 @@ from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.certificate import DiscCertificate
 from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance, inscribed_radius
-from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
+from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner, motion_is_clear
 from .shapes.search import goal_distance, inflation_cost
 from .solution import Solution
 from .speed import speed_profile, speed_profiles
@@ -421,6 +421,8 @@ class Planner:
                 t[0] = seg[a] if rb.theta is None else rb.theta
             else:
                 t[:] = rb.theta if rb.theta is not None else 0.0
+            if rb.goal_theta is not None:     # a point turns freely: it ends at the heading
+                t[-1] = rb.goal_theta
             out.append(PlannedPath(name=rb.name, status=Status.REACHED, x=x[a:b], y=y[a:b],
                                    theta=t, phi=phi[a:b], speed=spd[a:b], time=tm[a:b],
                                    start=(rb.x, rb.y), goal=(float(cc[b - 1]), float(rr[b - 1])),
@@ -525,6 +527,79 @@ class Planner:
         p.info.update(info)
         return p
 
+    def _goal_heading(self, rb: Robot, x, y, th):
+        """The poses ``x, y, th`` of a reached shaped path made to end in the robot's goal
+        heading: a turn on the spot at the goal where the footprint clears it (either way
+        round), else a lattice search from the end to a pose on the goal cell at that
+        heading and a turn on the spot there.  A string says why the heading cannot be
+        reached at the goal."""
+        x, y, th = (list(np.asarray(v, dtype=np.float64)) for v in (x, y, th))
+        want = float(rb.goal_theta)
+        space, cs, motions, _ = self._shaped_planner(rb)
+        fp, free = cs.fp, self.solution.grid.free
+        end = (x[-1], y[-1], th[-1])
+        turned = self._turn_at(fp, free, end, want)
+        if turned is not None:
+            return x + [p[0] for p in turned], y + [p[1] for p in turned], \
+                th + [p[2] for p in turned]
+        sink = self._goal_sink(rb)
+        why = (f"the robot reached the goal but cannot turn to its goal heading there "
+               f"(grid {want:.1f} degrees)")
+        if cs.too_big:
+            return why
+        joined = motions._join(end[0], end[1], end[2])
+        if joined is None:
+            return why + "; the end pose does not join the pose lattice"
+        from .shapes.search import _back, _whole_graph
+
+        whole = _whole_graph(cs, motions.cost)
+        node = whole.arc_at(*joined)
+        k_goal = fp.heading_index(want)
+        targets = [n for n in whole.nodes_on_cell(sink.cell) if whole.holds(int(n), k_goal)]
+        if node < 0 or not targets:
+            return why + f" nor at any lattice position of the goal cell ({fp.K} headings)"
+        from scipy.sparse.csgraph import dijkstra
+
+        dist, pred = dijkstra(whole.graph, directed=True, indices=node,
+                              return_predecessors=True)
+        best = min(targets, key=lambda n: dist[n])
+        if not np.isfinite(dist[best]):
+            return why + "; no lattice path leads to a pose on the goal cell at that heading"
+        poses = whole.poses(_back(pred, int(best))[::-1], joined)
+        ix, iy, k = poses[-1]
+        step = 1 if wrap_degrees(fp.theta(k_goal) - fp.theta(k)) > 0 else -1
+        while k % fp.K != k_goal:          # within the last arc, which holds k_goal
+            k = (k + step) % fp.K
+            poses.append((ix, iy, k))
+        sub = fp.sub
+        route = [(a / sub, b / sub, fp.theta(c)) for a, b, c in poses]
+        last = route[-1]
+        tail = self._turn_at(fp, free, last, want)
+        if tail is None:
+            return why + f" (the lattice pose there turns to {fp.theta(k_goal):.1f} degrees)"
+        route += tail
+        goal = (float(sink.x), float(sink.y), want)
+        if motion_is_clear(free, fp.outline, fp.radius, route[-1], goal):
+            route.append(goal)          # from the lattice's position to the goal itself
+        return x + [p[0] for p in route], y + [p[1] for p in route], th + [p[2] for p in route]
+
+    @staticmethod
+    def _turn_at(fp, free, pose, want):
+        """The poses of a turn on the spot from ``pose`` to heading ``want`` that the
+        footprint clears, or ``None``."""
+        for way in _turns(pose[2], want):
+            steps, prev, ok = [], pose, True
+            for t in way:
+                nxt = (pose[0], pose[1], t)
+                if not motion_is_clear(free, fp.outline, fp.radius, prev, nxt):
+                    ok = False
+                    break
+                steps.append(nxt)
+                prev = nxt
+            if ok:
+                return steps
+        return None
+
     def _disc_certificate(self, rb: Robot, fp, seconds: float) -> PlannedPath | None:
         """The robot on its circumscribed disc's path (:mod:`.shapes.certificate`), or None
         where that disc does not connect its start to the goal."""
@@ -547,6 +622,13 @@ class Planner:
                      ) -> PlannedPath:
         """A reached shaped path from its poses: φ, speed (Eq. 25; a turn on the spot takes
         as long as its farthest point's arc) and the footprint's own clearance."""
+        if rb.goal_theta is not None:
+            got = self._goal_heading(rb, x, y, th)
+            if isinstance(got, str):
+                p = failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped", got, x, y)
+                p.theta = np.asarray(th, dtype=np.float64)
+                return p
+            x, y, th = got
         x, y, th = distinct_poses(x, y, th)
         field = self.field(self.solution.point)
         rr, cc = cells_of(x, y)
@@ -562,6 +644,16 @@ class Planner:
                            speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
                            seconds=seconds, min_clearance=clear, fallbacks=searches,
                            method="shaped", shape=rb.shape)
+
+
+def _turns(a: float, b: float) -> list[list[float]]:
+    """Ways to turn on the spot from heading ``a`` to ``b`` (degrees): the short way, then
+    the long way round in steps under 180 degrees (a motion turns the short way)."""
+    d = wrap_degrees(b - a)
+    if abs(d) < 1e-9:
+        return [[]]
+    other = d - 360.0 if d > 0 else d + 360.0
+    return [[a + d], [a + other / 3.0, a + 2.0 * other / 3.0, a + other]]
 
 
 #: Poses closer than this to the one before (cells, and degrees) are the same pose.

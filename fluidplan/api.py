@@ -32,7 +32,7 @@ from .core.shapes.cspace import ConfigurationSpace
 from .core.shapes.motion import ShapeMotionPlanner
 from .core.shapes.search import goal_distance
 from .core.shapes.shape import Shape
-from .core.solution import Solution
+from .core.solution import Solution, snap_goal
 from .core.solution import solve as _solve
 from .errors import InputError
 from .io.maps import LoadedMap, load_map
@@ -154,6 +154,16 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     return status, reason, f"lattice search over {lattice}"
 
 
+def _own_goal(grid, goal, tolerance: float, memo: dict) -> Endpoint | None:
+    """A robot's own goal as a sink, moved within ``tolerance`` (cells) to a free cell as
+    the solve moves it; ``None`` where none is free within it."""
+    key = tuple(goal)
+    if key not in memo:
+        placed = snap_goal(grid.free, goal, tolerance)
+        memo[key] = None if placed is None else Endpoint(placed[0], placed[1], -1.0)
+    return memo[key]
+
+
 def check_scenario(scen: Scenario) -> dict:
     """What a scenario asks for, and whether each start can reach a goal; solves nothing.
 
@@ -165,6 +175,14 @@ def check_scenario(scen: Scenario) -> dict:
     problem = scen.problem
     grid = scen.grid
     frame = scen.frame
+    if problem.goal_tolerance > 0:      # the sinks where the solve places them
+        placed = [_own_goal(grid, (e.x, e.y), problem.goal_tolerance, {}) for e in problem.sinks]
+        if any(p is None for p in placed):
+            raise InputError(f"no free cell lies within the goal tolerance "
+                             f"{frame.length_from_grid(problem.goal_tolerance):g} of the goal",
+                             path=scen.path, key="goal_tolerance")
+        problem = replace(problem, sinks=tuple(Endpoint(p.x, p.y, e.rate)
+                                               for p, e in zip(placed, problem.sinks, strict=True)))
     labels = grid.regions
     sizes = {}
     for s in problem.sinks:
@@ -182,18 +200,24 @@ def check_scenario(scen: Scenario) -> dict:
 
     starts = []
     spaces: dict = {}
+    own_goals: dict = {}
     for r in scen.all_starts:
         lab = grid.region_of(r.cell)
         rr, cc = r.cell
         how = "the start's free region holds the goal"
+        goal, regions = problem.sinks[0], goal_regions
+        if r.goal is not None:      # its own goal (placed as a goal tolerance places it)
+            goal = _own_goal(grid, r.goal, problem.goal_tolerance, own_goals)
+            regions = {grid.region_of(goal.cell)} if goal is not None else set()
         if not grid.in_bounds(rr, cc):
             status, reason = Status.OFF_MAP, "the start is off the map"
         elif not grid.free[rr, cc]:
             status, reason = Status.START_BLOCKED, "the start lies on an obstacle"
-        elif lab not in goal_regions:
+        elif lab not in regions:
             status, reason = Status.UNREACHABLE, "the start's free region holds no goal"
         elif r.shape is not None:
-            status, reason, how = _shape_verdict(grid.free, r, problem.sinks[0], spaces)
+            status, reason, how = _shape_verdict(grid.free, r, goal,
+                                                 spaces.setdefault(goal.cell, {}))
         else:
             status, reason = Status.REACHED, ""
         starts.append({"name": r.name, "at": point(r.x, r.y), "region": lab,
@@ -212,7 +236,12 @@ def check_scenario(scen: Scenario) -> dict:
         "regions": grid.region_count,
         "source_model": problem.source_model,
         "goals": [{"at": point(s.x, s.y), "rate": -s.rate, "region": grid.region_of(s.cell),
-                   "region_cells": sizes[grid.region_of(s.cell)]} for s in problem.sinks],
+                   "region_cells": sizes[grid.region_of(s.cell)]} for s in problem.sinks]
+        + [{"at": point(*goal), "rate": 1.0, "region": grid.region_of(e.cell),
+            "region_cells": int((labels == grid.region_of(e.cell)).sum()),
+            **({} if (e.x, e.y) == goal else {"placed_at": point(e.x, e.y)})}
+           for goal, e in own_goals.items() if e is not None
+           and not any(e.cell == s.cell for s in problem.sinks)],
         "sources": [{"at": point(s.x, s.y), "rate": s.rate, "region": grid.region_of(s.cell)}
                     for s in sources],
         "starts": starts,

@@ -222,3 +222,27 @@ def test_bad_goal_columns_in_a_start_list(cli, room, room_potential, rows, line,
     r = cli("solve", path, "--goal", "35,20", "--starts", starts, "-o", folder / "p.npz")
     one_line_error(r, 2, f"st.csv{line}", text)
     assert not (folder / "p.npz").exists()
+
+
+def test_check_judges_each_start_against_its_own_goal(cli, room):
+    folder, path, free = room
+    # (32, 3) lies in the closed pocket: a region of its own, which no start shares
+    assert free[3, 32] and not free[2, 32]
+    scen = scenario(folder, path, "goal: [35, 20]\ngoal_tolerance: 2\nrobots:\n"
+                    "  - {name: boxed, start: [5, 25], goal: [32, 3]}\n"
+                    "  - {name: fine, start: [5, 5], goal: [20.2, 5]}\n"
+                    "  - {name: plain, start: [10, 20]}\n")
+    r = cli("check", scen, "--json")
+    assert r.code == 0, r.err
+    doc = json.loads(r.out)
+    verdict = {s["name"]: (s["status"], s["reaches_goal"]) for s in doc["starts"]}
+    assert verdict == {"boxed": ("unreachable", False), "fine": ("reached", True),
+                       "plain": ("reached", True)}
+    # the blocked goal (20.2, 5) is placed where the solve places it: (21, 5) here
+    placed = [g.get("placed_at") for g in doc["goals"] if g["at"] == [20.2, 5.0]]
+    assert placed == [[21.0, 5.0]]
+    # and run agrees
+    r = cli("run", scen, "-o", folder / "out", "-q")
+    assert r.code == 3
+    rows = summary(folder / "out" / "summary.csv")
+    assert rows["boxed"]["status"] == "unreachable" and rows["fine"]["status"] == "reached"

@@ -171,9 +171,9 @@ goal_option = click.option(
     "--goal", "goal", metavar="X,Y[,YAW]", multiple=True, callback=_goal,
     help="The sink, in the map's frame (grid: column,row; ROS: world metres). Repeat it to "
          "solve several goals of the map into one potential.npz (the first is the default "
-         "goal of starts without their own); --starts with goal_x,goal_y columns adds "
-         "theirs. YAW (radians on a world-frame map, degrees on a grid) is kept for the "
-         "default goal's robots and does not change the solve.")
+         "goal of starts without their own); the goal_x,goal_y columns of --starts add "
+         "theirs. YAW (radians counter-clockwise from +x on a world-frame map, degrees on a "
+         "grid) does not change the solve.")
 start_option = click.option(
     "--start", "start_args", multiple=True, metavar="X,Y[,THETA]", callback=_starts,
     help="A start in the map's frame; repeatable.")

@@ -53,7 +53,11 @@ Examples:
               default=None, help="CSV of starts with a header: x,y[,theta][,name]"
                                  "[,goal_x,goal_y[,goal_theta]]; a start with goal columns "
                                  "goes to its own goal, which the potential must hold "
-                                 "(solve --starts adds them); - reads it from standard input.")
+                                 "(solve --starts adds them). goal_theta (radians on a "
+                                 "world-frame map, degrees on a grid) is the heading of the "
+                                 "last pose: a point robot's last pose takes it, a shaped "
+                                 "robot turns to it at the goal. - reads it from standard "
+                                 "input.")
 @planner_option
 @robot_radius_option
 @goal_tolerance_option

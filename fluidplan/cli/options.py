@@ -210,7 +210,8 @@ goal_tolerance_option = click.option(
     callback=_length("--goal-tolerance"),
     help="A goal on an obstacle (or where the robot does not fit) moves to the nearest "
          "cell within T (map units) where it fits, and the outputs say where. Default: "
-         "the scenario's goal_tolerance, else 0: such a goal is an error (exit 2).")
+         "the scenario's goal_tolerance, else 0: such a goal is an error (exit 2). "
+         "plan --reuse checks it against the one the potential was solved with.")
 
 def planner_overrides(planner, frame, *, clearance=None, spacing=None):
     """``planner`` with the command line's ``--clearance`` and ``--spacing`` (frame units)."""

@@ -284,8 +284,11 @@ def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=Non
                 on_goal(i, len(jobs))
             sinks, requested = _placed_sinks(problem, sinks, grid.free if ends is None
                                              else ends, tol)
-            robots = problem.robots if i == 0 else tuple(
-                r for r in problem.robots if r.goal is not None and same_goal(r.goal, goal))
+            # the robots heading to this goal (the point model's default sources)
+            robots = tuple(r for r in problem.robots
+                           if (r.goal is None and i == 0)
+                           or (r.goal is not None and goal is not None
+                               and same_goal(r.goal, goal)))
             point_problem = replace(problem, grid=point_grid, sinks=sinks, robots=robots)
             point = solve_potential(point_problem, solver=opts, callback=callback)
             spaces: dict[tuple, ShapeSpace] = {}

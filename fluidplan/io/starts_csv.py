@@ -23,6 +23,7 @@ from ..errors import InputError, StartsError
 from .files import STDIN, GiB, read_text
 from .names import check_name
 from .numbers import parse_number
+from .points import goal_of
 
 __all__ = ["read_starts", "parse_starts_text", "START_COLUMNS", "MAX_COORDINATE"]
 
@@ -142,8 +143,6 @@ def _goal(row, index, frame: Frame, grid, tolerance: float, line: int, path):
                               path=path, line=line, value=[gx, gy])
         goal = (float(col), float(rowc))
         return goal, None if theta is None else float(frame.theta_to_grid(theta))
-    from .scenario import goal_of
-
     try:
         col, rowc, gth = goal_of(frame, grid, (gx, gy) if theta is None else (gx, gy, theta),
                                  tolerance=tolerance)

@@ -26,7 +26,7 @@ from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance, inscribed_radius
 from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner, motion_is_clear
 from .shapes.search import goal_distance, inflation_cost
-from .solution import Solution
+from .solution import NOT_SOLVED, Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
@@ -174,7 +174,8 @@ class Planner:
             sol = self.solution.for_goal(rb.goal)
             if sol is None:
                 raise MissingGoalError(rb, self.solution.frame)
-            if rb.shape is not None and sol.space(rb.shape) is None:
+            if rb.shape is not None and (sol.space(rb.shape) is None
+                                         or sol.space(rb.shape).reason == NOT_SOLVED):
                 raise MissingShapeError(rb)
 
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:

@@ -28,7 +28,7 @@ from .shapes.cspace import ConfigurationSpace, CspaceTables
 from .shapes.shape import Shape
 
 __all__ = ["ShapeSpace", "Solution", "solve", "solve_shape", "disc_space", "centre_space",
-           "snap_goal", "same_goal"]
+           "snap_goal", "same_goal", "shape_space", "NOT_SOLVED"]
 
 def same_goal(a, b) -> bool:
     """Whether two goals ``(x, y)`` (grid frame) are the same goal: in the same cell (the
@@ -176,18 +176,8 @@ def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
     (cells) and the goal ``goal`` asked for, a goal where the robot does not fit
     moves to the nearest cell within it where it does (:func:`snap_goal`).
     """
-    if base is not None:
-        cfree, tables, cgrid = base.cfree, base.tables, base.cgrid
-        ends = base.ends
-    elif shape.kind == "circle":
-        lat = lattice_field(grid.free) if clearance is None else clearance
-        cfree = disc_space(lat, shape.radius)
-        ends = centre_space(lat, shape.radius)
-        tables, cgrid = None, None
-    else:
-        cs = ConfigurationSpace(grid.free, shape)
-        cfree, ends, cgrid = cs.cfree, None, None
-        tables = None if cs.too_big else cs.tables
+    base = base if base is not None else shape_space(grid, shape, clearance)
+    cfree, tables, cgrid, ends = base.cfree, base.tables, base.cgrid, base.ends
     fits = cfree if ends is None else ends
     sinks = tuple(s for s in point.sinks if fits[s.cell])
     if not sinks and tolerance > 0 and goal is not None:
@@ -199,10 +189,31 @@ def solve_shape(grid: OccupancyGrid, point: Potential, shape: Shape, *,
         if tolerance > 0:
             why += " nor anywhere within the goal tolerance"
         return _space(shape, cfree, None, why, tables, ends, cgrid)
-    cgrid = cgrid if cgrid is not None else grid.with_free(cfree)
     problem = Problem(grid=cgrid, frame=point.frame, sinks=sinks, source_model="distributed")
     return _space(shape, cfree, solve_potential(problem, solver=solver, callback=callback),
                   "", tables, ends, cgrid)
+
+
+#: The reason of a shape's space in the solution of a goal no robot of that shape heads to:
+#: its configuration space is there (it does not depend on the goal), its potential is not.
+NOT_SOLVED = "not solved for this goal (no robot of this shape heads to it)"
+
+
+def shape_space(grid: OccupancyGrid, shape: Shape, clearance: np.ndarray | None = None
+                ) -> ShapeSpace:
+    """The goal-independent half of :func:`solve_shape`: the configuration space of
+    ``shape`` (its cells, lattice tables, where a disc may end, its grid), no potential."""
+    if shape.kind == "circle":
+        lat = lattice_field(grid.free) if clearance is None else clearance
+        cfree = disc_space(lat, shape.radius)
+        ends = centre_space(lat, shape.radius)
+        tables = None
+    else:
+        cs = ConfigurationSpace(grid.free, shape)
+        cfree, ends = cs.cfree, None
+        tables = None if cs.too_big else cs.tables
+    return ShapeSpace(shape, cfree, None, NOT_SOLVED, tables, ends=ends,
+                      cgrid=grid.with_free(cfree))
 
 
 def _space(shape, cfree, potential, reason, tables, ends, cgrid) -> ShapeSpace:
@@ -276,6 +287,9 @@ def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=Non
         point_grid = grid.with_free(space)
     tol = problem.goal_tolerance
     bases: dict[tuple, ShapeSpace] = {}
+    for shape in wanted:            # built once: a configuration space has no goal
+        if shape.key not in bases:
+            bases[shape.key] = shape_space(grid, shape, clearance)
     out: list[Solution] = []
     with reuse_hierarchies():
         jobs = [(problem.sinks, default)] + [((Endpoint(x, y, -1.0),), (x, y)) for x, y in extra]
@@ -291,14 +305,15 @@ def solve(problem: Problem, *, solver: SolverOptions | None = None, callback=Non
                                and same_goal(r.goal, goal)))
             point_problem = replace(problem, grid=point_grid, sinks=sinks, robots=robots)
             point = solve_potential(point_problem, solver=opts, callback=callback)
-            spaces: dict[tuple, ShapeSpace] = {}
-            for shape in wanted:
-                if shape.key not in spaces:
-                    got = solve_shape(grid, point, shape, solver=opts, callback=callback,
-                                      clearance=clearance, base=bases.get(shape.key),
-                                      goal=goal, tolerance=tol)
-                    bases.setdefault(shape.key, got)
-                    spaces[shape.key] = got
+            # a shape's potential for the goals its robots head to (every shape asked for
+            # by ``shapes``: the default goal's); its space alone for the others
+            mine = {r.shape.key for r in robots if r.shape is not None}
+            if i == 0:
+                mine |= {sh.key for sh in shapes}
+            spaces = {key: (solve_shape(grid, point, base.shape, solver=opts,
+                                        callback=callback, base=base, goal=goal,
+                                        tolerance=tol) if key in mine else base)
+                      for key, base in bases.items()}
             out.append(Solution(point, spaces, radius=problem.robot_radius,
                                 map_grid=grid if problem.robot_radius > 0 else None,
                                 requested=requested, tolerance=tol))

@@ -246,3 +246,22 @@ def test_check_judges_each_start_against_its_own_goal(cli, room):
     assert r.code == 3
     rows = summary(folder / "out" / "summary.csv")
     assert rows["boxed"]["status"] == "unreachable" and rows["fine"]["status"] == "reached"
+
+
+def test_a_shape_solved_for_another_goal_only_is_exit_2_on_reuse(cli, room):
+    folder, path, free = room
+    rect = "shape: {type: rectangle, length: 4, width: 2}"
+    scen = scenario(folder, path, "goal: [35, 20]\nrobots:\n"
+                    f"  - {{name: cart, start: [5, 25, 0], goal: [10, 20], {rect}}}\n"
+                    "  - {name: dot, start: [5, 5]}\n")
+    r = cli("run", scen, "-o", folder / "out", "-q")
+    assert r.code == 0, r.err
+    end = last_poses(folder / "out" / "paths.csv")["cart"]
+    assert (round(end["x"]), round(end["y"])) == (10, 20)
+    # the same cart sent to the default goal: the file has its space but not its potential
+    other = scenario(folder, path, "goal: [35, 20]\nrobots:\n"
+                     f"  - {{name: cart, start: [5, 25, 0], {rect}}}\n", "other.yaml")
+    r = cli("plan", "--reuse", folder / "out" / "potential.npz", "-s", other,
+            "-o", folder / "o2")
+    one_line_error(r, 2, "not solved for the shape of robot 'cart'", "solve for it with",
+                   "other.yaml")

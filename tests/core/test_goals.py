@@ -8,7 +8,7 @@ import numpy as np
 
 from fluidplan.core.problem import Robot, SolverOptions
 from fluidplan.core.shapes import Shape
-from fluidplan.core.solution import snap_goal, solve
+from fluidplan.core.solution import NOT_SOLVED, snap_goal, solve
 from fluidplan.core.solvers import multigrid
 from fluidplan.core.solvers.multigrid import build as mg_build
 from tests.builders import problem_on, three_rooms
@@ -26,12 +26,18 @@ def test_each_goal_is_solved_as_on_its_own_and_the_hierarchy_is_built_once(monke
         return real(rows, cols, edges, *args, **kwargs)
 
     monkeypatch.setattr(multigrid, "build_hierarchy", counting)
-    robots = [Robot("r", 12.0, 20.0, 90.0, Shape("rectangle", length=10, width=3))]
+    rect = Shape("rectangle", length=10, width=3)
+    robots = [Robot("r", 12.0, 20.0, 90.0, rect),
+              Robot("q", 12.0, 20.0, 90.0, rect, goal=GOALS[0])]
     sol = solve(problem_on(free, (10, 10), robots=robots,
                            solver=SolverOptions(method="multigrid", tol=1e-12)),
                 goals=GOALS)
     assert [s.goal for s in sol.by_goal] == [(10.0, 10.0)] + GOALS
-    # one hierarchy for the map's free cells, one for the rectangle's C-space: 2, not 8
+    # the rectangle is solved for the goals its robots head to, its space kept for the rest
+    assert [s.shapes[rect.key].reason == NOT_SOLVED for s in sol.by_goal] == [
+        False, False, True, True]
+    assert sol.by_goal[3].shapes[rect.key].cfree is sol.shapes[rect.key].cfree
+    # one hierarchy for the map's free cells, one for the rectangle's C-space: 2, not 6
     assert len(calls) == 2, calls
     # each goal's potential is the one an independent solve (sparse LU) gives
     for s in sol.by_goal:

@@ -35,9 +35,17 @@ def test_every_goal_comes_back_with_its_shapes(saved):
     for a, b in zip(sol.by_goal, back.by_goal, strict=True):
         np.testing.assert_array_equal(a.point.phi, b.point.phi)
         for key, space in a.shapes.items():
-            np.testing.assert_array_equal(space.potential.phi, b.shapes[key].potential.phi)
+            got = b.shapes[key]
+            assert got.reason == space.reason
+            if space.potential is None:
+                assert got.potential is None
+            else:
+                np.testing.assert_array_equal(space.potential.phi, got.potential.phi)
             # the configuration space is stored once and shared by every goal
-            assert b.shapes[key].cfree is back.shapes[key].cfree
+            assert got.cfree is back.shapes[key].cfree
+    # the rectangle's robot heads to (20, 10): its potential is solved for that goal only
+    assert [s.shapes[RECT.key].potential is not None for s in back.by_goal] == [
+        False, True, False]
     # each goal's potential is zero at its own goal cell and positive elsewhere
     for s in back.by_goal:
         c, r = (int(v) for v in s.goal)
@@ -51,6 +59,8 @@ def test_every_goal_comes_back_with_its_shapes(saved):
     ("phi-edited", lambda a, m: a["goal1_phi"].__setitem__((10, 20), 5.0), "phi_sha256"),
     ("phi-missing", lambda a, m: a.pop("goal2_phi"), "has no array 'goal2_phi'"),
     ("shape-missing", lambda a, m: a.pop("goal1_shape0_phi"), "is missing"),
+    ("shape-extra", lambda a, m: a.__setitem__("goal2_shape0_phi", a["goal1_shape0_phi"]),
+     "is there"),
     ("stray", lambda a, m: a.__setitem__("goal7_phi", a["goal1_phi"]), "belongs to no goal"),
     ("not-a-list", lambda a, m: m.__setitem__("goals", {}), "meta.goals must be"),
 ])

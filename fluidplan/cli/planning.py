@@ -58,6 +58,8 @@ def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: Spee
             how = "MAP " + " ".join(
                 "--goal " + ",".join(f"{float(v):g}" for v in frame.from_grid(*s.goal))
                 for s in solution.by_goal)
+            if solution.tolerance > 0:
+                how += f" --goal-tolerance {frame.length_from_grid(solution.tolerance):g}"
         if starts_file is not None:
             how += f" --starts {starts_file}"
         raise InputError(f"{exc.message}; plan --reuse never solves: add it with: fluidplan "

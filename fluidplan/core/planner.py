@@ -17,16 +17,16 @@ from scipy import ndimage
 
 from ..errors import InputError
 from .clearance import ClearanceMap
-from .grid import cells_of, wrap_degrees
+from .grid import cell_of, cells_of, wrap_degrees
 from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
 from .problem import PlannerOptions, Robot, SpeedOptions
 from .shapes.certificate import DiscCertificate
 from .shapes.cspace import ConfigurationSpace
 from .shapes.footprint import footprint_clearance, inscribed_radius
-from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner
+from .shapes.motion import NOT_CONNECTED, ShapeMotionPlanner, motion_is_clear
 from .shapes.search import goal_distance, inflation_cost
-from .solution import Solution
+from .solution import NOT_SOLVED, Solution
 from .speed import speed_profile, speed_profiles
 from .tracing import (
     DescentField,
@@ -45,7 +45,7 @@ from .tracing import (
     walk_streamlines,
 )
 
-__all__ = ["Planner", "plan", "BATCH", "MissingShapeError"]
+__all__ = ["Planner", "plan", "BATCH", "MissingShapeError", "MissingGoalError"]
 
 #: Starts are traced in batches of this many (bounds the history arrays).
 BATCH = 4096
@@ -58,6 +58,19 @@ class MissingShapeError(InputError):
         self.robot = robot
         super().__init__(f"the potential was not solved for the shape of robot {robot.name!r} "
                          f"({robot.shape.describe()})")
+
+
+class MissingGoalError(InputError):
+    """A robot's own goal was not solved for (the solution holds no potential of it)."""
+
+    def __init__(self, robot: Robot, frame=None) -> None:
+        self.robot = robot
+        x, y = robot.goal
+        if frame is not None:
+            x, y = (float(v) for v in frame.from_grid(x, y))
+        self.goal_text = f"{x:g},{y:g}"
+        super().__init__(f"the potential was not solved for the goal [{x:g}, {y:g}] of robot "
+                         f"{robot.name!r}")
 
 
 class Planner:
@@ -82,7 +95,8 @@ class Planner:
         self._centre_fields: dict[tuple[int, float], DescentField] = {}
         self._shaped: dict[tuple, tuple] = {}
         self._cmap: ClearanceMap | None = None
-        self._certificates: dict[float, DiscCertificate] = {}
+        self._certificates: dict[tuple, DiscCertificate] = {}
+        self._goal_planners: dict[int, Planner] = {}
 
     @property
     def clearance_map(self) -> ClearanceMap:
@@ -139,13 +153,50 @@ class Planner:
                 self.options.clearance)
         return got
 
+    def for_goal(self, robot: Robot) -> Planner:
+        """The planner of the robot's own goal (this one for the solution's goal), sharing
+        this one's options; a goal the solution lacks is :class:`MissingGoalError`."""
+        sol = self.solution.for_goal(robot.goal)
+        if sol is None:
+            raise MissingGoalError(robot, self.solution.frame)
+        if sol is self.solution:
+            return self
+        got = self._goal_planners.get(id(sol))
+        if got is None:
+            got = self._goal_planners[id(sol)] = Planner(sol, self._asked, self.speed)
+            got._cmap = self._cmap if self._cmap is not None else self.clearance_map
+        return got
+
+    def check(self, robots: Sequence[Robot]) -> None:
+        """Refuse robots this solution cannot plan before any is planned: a goal or a shape
+        it was not solved for."""
+        for rb in robots:
+            sol = self.solution.for_goal(rb.goal)
+            if sol is None:
+                raise MissingGoalError(rb, self.solution.frame)
+            if rb.shape is not None and (sol.space(rb.shape) is None
+                                         or sol.space(rb.shape).reason == NOT_SOLVED):
+                raise MissingShapeError(rb)
+
     def plan(self, robots: Sequence[Robot]) -> list[PlannedPath]:
-        """A :class:`PlannedPath` for every robot (grid frame), in order."""
+        """A :class:`PlannedPath` for every robot (grid frame), in order: each robot on the
+        solution of its own goal."""
+        self.check(robots)
+        groups: dict[int, tuple[Planner, list[int]]] = {}
+        for i, rb in enumerate(robots):
+            pl = self.for_goal(rb)
+            groups.setdefault(id(pl), (pl, []))[1].append(i)
+        if len(groups) == 1 and id(self) in groups:
+            return self._plan_own(robots)
+        out: list[PlannedPath | None] = [None] * len(robots)
+        for pl, idx in groups.values():
+            for i, p in zip(idx, pl._plan_own([robots[i] for i in idx]), strict=True):
+                out[i] = p
+        return out  # type: ignore[return-value]
+
+    def _plan_own(self, robots: Sequence[Robot]) -> list[PlannedPath]:
         t0 = time.perf_counter()
         point = self.solution.point
-        for rb in robots:
-            if rb.shape is not None and self.solution.space(rb.shape) is None:
-                raise MissingShapeError(rb)
         field = self.field(point)
         method = self.options.method
         h, w = field.shape
@@ -178,9 +229,32 @@ class Planner:
         for i, p in zip(todo, self._plan_discs(point, [robots[i] for i in todo],
                                                 self.solution.radius), strict=True):
             results[i] = p
-        for p in results:
+        for rb, p in zip(robots, results, strict=True):
             p.info.setdefault("planner_seconds", time.perf_counter() - t0)
+            self._mark_goal(rb, p)
         return results  # type: ignore[return-value]
+
+    def _goal_sink(self, rb: Robot):
+        """The sink a robot descends to: its shape's (a goal tolerance may place it apart
+        from the point robots'), else the point potential's strongest."""
+        if rb.shape is not None:
+            space = self.solution.space(rb.shape)
+            if space is not None and space.sink is not None:
+                return space.sink
+        return min(self.solution.point.sinks, key=lambda e: e.rate)
+
+    def _mark_goal(self, rb: Robot, p: PlannedPath) -> None:
+        """Every path names the goal it went to: the goal as asked, or where a goal
+        tolerance moved it (the sink), with the goal as asked in ``info``."""
+        if len(self.solution.point.sinks) != 1:
+            return
+        asked = rb.goal if rb.goal is not None else self.solution.goal
+        sink = self._goal_sink(rb)
+        if cell_of(*asked) == sink.cell:
+            p.goal = (float(asked[0]), float(asked[1]))
+        else:
+            p.goal = (sink.x, sink.y)
+            p.info["goal_requested"] = (float(asked[0]), float(asked[1]))
 
     # -- point robots and discs ----------------------------------------------------------
     def _plan_discs(self, potential: Potential | None, robots: list[Robot], radius: float,
@@ -348,6 +422,8 @@ class Planner:
                 t[0] = seg[a] if rb.theta is None else rb.theta
             else:
                 t[:] = rb.theta if rb.theta is not None else 0.0
+            if rb.goal_theta is not None:     # a point turns freely: it ends at the heading
+                t[-1] = rb.goal_theta
             out.append(PlannedPath(name=rb.name, status=Status.REACHED, x=x[a:b], y=y[a:b],
                                    theta=t, phi=phi[a:b], speed=spd[a:b], time=tm[a:b],
                                    start=(rb.x, rb.y), goal=(float(cc[b - 1]), float(rr[b - 1])),
@@ -363,7 +439,7 @@ class Planner:
             space = self.solution.space(robot.shape)
             cs = ConfigurationSpace(self.solution.grid.free, robot.shape, tables=space.tables,
                                     cfree=space.cfree)
-            distance = goal_distance(cs, self.solution.point.sinks[0].cell)
+            distance = goal_distance(cs, self._goal_sink(robot).cell)
             # the complete search keeps the clearance the robot's circumscribed disc would
             # (Nav2's inflation of the centre's distance), where the space allows
             rc = float(cs.fp.radius)
@@ -452,15 +528,89 @@ class Planner:
         p.info.update(info)
         return p
 
+    def _goal_heading(self, rb: Robot, x, y, th):
+        """The poses ``x, y, th`` of a reached shaped path made to end in the robot's goal
+        heading: a turn on the spot at the goal where the footprint clears it (either way
+        round), else a lattice search from the end to a pose on the goal cell at that
+        heading and a turn on the spot there.  A string says why the heading cannot be
+        reached at the goal."""
+        x, y, th = (list(np.asarray(v, dtype=np.float64)) for v in (x, y, th))
+        want = float(rb.goal_theta)
+        space, cs, motions, _ = self._shaped_planner(rb)
+        fp, free = cs.fp, self.solution.grid.free
+        end = (x[-1], y[-1], th[-1])
+        turned = self._turn_at(fp, free, end, want)
+        if turned is not None:
+            return x + [p[0] for p in turned], y + [p[1] for p in turned], \
+                th + [p[2] for p in turned]
+        sink = self._goal_sink(rb)
+        why = (f"the robot reached the goal but cannot turn to its goal heading there "
+               f"(grid {want:.1f} degrees)")
+        if cs.too_big:
+            return why
+        joined = motions._join(end[0], end[1], end[2])
+        if joined is None:
+            return why + "; the end pose does not join the pose lattice"
+        from .shapes.search import _back, _whole_graph
+
+        whole = _whole_graph(cs, motions.cost)
+        node = whole.arc_at(*joined)
+        k_goal = fp.heading_index(want)
+        targets = [n for n in whole.nodes_on_cell(sink.cell) if whole.holds(int(n), k_goal)]
+        if node < 0 or not targets:
+            return why + f" nor at any lattice position of the goal cell ({fp.K} headings)"
+        from scipy.sparse.csgraph import dijkstra
+
+        dist, pred = dijkstra(whole.graph, directed=True, indices=node,
+                              return_predecessors=True)
+        best = min(targets, key=lambda n: dist[n])
+        if not np.isfinite(dist[best]):
+            return why + "; no lattice path leads to a pose on the goal cell at that heading"
+        poses = whole.poses(_back(pred, int(best))[::-1], joined)
+        ix, iy, k = poses[-1]
+        step = 1 if wrap_degrees(fp.theta(k_goal) - fp.theta(k)) > 0 else -1
+        while k % fp.K != k_goal:          # within the last arc, which holds k_goal
+            k = (k + step) % fp.K
+            poses.append((ix, iy, k))
+        sub = fp.sub
+        route = [(a / sub, b / sub, fp.theta(c)) for a, b, c in poses]
+        last = route[-1]
+        tail = self._turn_at(fp, free, last, want)
+        if tail is None:
+            return why + f" (the lattice pose there turns to {fp.theta(k_goal):.1f} degrees)"
+        route += tail
+        goal = (float(sink.x), float(sink.y), want)
+        if motion_is_clear(free, fp.outline, fp.radius, route[-1], goal):
+            route.append(goal)          # from the lattice's position to the goal itself
+        return x + [p[0] for p in route], y + [p[1] for p in route], th + [p[2] for p in route]
+
+    @staticmethod
+    def _turn_at(fp, free, pose, want):
+        """The poses of a turn on the spot from ``pose`` to heading ``want`` that the
+        footprint clears, or ``None``."""
+        for way in _turns(pose[2], want):
+            steps, prev, ok = [], pose, True
+            for t in way:
+                nxt = (pose[0], pose[1], t)
+                if not motion_is_clear(free, fp.outline, fp.radius, prev, nxt):
+                    ok = False
+                    break
+                steps.append(nxt)
+                prev = nxt
+            if ok:
+                return steps
+        return None
+
     def _disc_certificate(self, rb: Robot, fp, seconds: float) -> PlannedPath | None:
         """The robot on its circumscribed disc's path (:mod:`.shapes.certificate`), or None
         where that disc does not connect its start to the goal."""
         rc = float(fp.radius)
-        cert = self._certificates.get(rc)
+        sink = self._goal_sink(rb)
+        cert = self._certificates.get((rc, sink))
         if cert is None:
             clearance = self._asked.for_radius(self.solution.frame, rc).clearance
-            cert = self._certificates[rc] = DiscCertificate(
-                self.clearance_map, self.solution.point.sinks[0], rc, clearance)
+            cert = self._certificates[(rc, sink)] = DiscCertificate(
+                self.clearance_map, sink, rc, clearance)
         got = cert.poses(rb.x, rb.y, rb.theta, self.options.spacing)
         if got is None:
             return None
@@ -473,6 +623,13 @@ class Planner:
                      ) -> PlannedPath:
         """A reached shaped path from its poses: φ, speed (Eq. 25; a turn on the spot takes
         as long as its farthest point's arc) and the footprint's own clearance."""
+        if rb.goal_theta is not None:
+            got = self._goal_heading(rb, x, y, th)
+            if isinstance(got, str):
+                p = failed_path(rb, Status.NO_FEASIBLE_POSE, "shaped", got, x, y)
+                p.theta = np.asarray(th, dtype=np.float64)
+                return p
+            x, y, th = got
         x, y, th = distinct_poses(x, y, th)
         field = self.field(self.solution.point)
         rr, cc = cells_of(x, y)
@@ -483,11 +640,21 @@ class Planner:
         spd, tm = speed_profile(cum, np.zeros_like(cum), phi, self.speed,
                                 field.reference_gradient, self.solution.frame.cell_size)
         clear = footprint_clearance(self.solution.grid.free, fp.outline, x, y, th)
-        sink = self.solution.point.sinks[0]
+        sink = self._goal_sink(rb)
         return PlannedPath(name=rb.name, status=Status.REACHED, x=x, y=y, theta=th, phi=phi,
                            speed=spd, time=tm, start=(rb.x, rb.y), goal=(sink.x, sink.y),
                            seconds=seconds, min_clearance=clear, fallbacks=searches,
                            method="shaped", shape=rb.shape)
+
+
+def _turns(a: float, b: float) -> list[list[float]]:
+    """Ways to turn on the spot from heading ``a`` to ``b`` (degrees): the short way, then
+    the long way round in steps under 180 degrees (a motion turns the short way)."""
+    d = wrap_degrees(b - a)
+    if abs(d) < 1e-9:
+        return [[]]
+    other = d - 360.0 if d > 0 else d + 360.0
+    return [[a + d], [a + other / 3.0, a + 2.0 * other / 3.0, a + other]]
 
 
 #: Poses closer than this to the one before (cells, and degrees) are the same pose.

@@ -66,6 +66,15 @@ def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: Spee
                          f"solve {how} -o {out}", path=potential_path) from None
 
 
+def drawn(solution: Solution):
+    """What a picture of ``solution`` draws: its (first goal's) potential over the map as
+    loaded, with the marker of every goal solved."""
+    from ..overlay import on_map
+
+    return on_map(solution.point, solution.grid,
+                  sinks=[e for sol in solution.by_goal for e in sol.point.sinks])
+
+
 def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=None) -> tuple[
         list[dict], dict[str, str]]:
     """``paths.csv``, ``summary.csv`` and the overlay; returns the summary rows and outputs."""
@@ -76,9 +85,9 @@ def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=Non
     outputs = {"paths": str(outdir / "paths.csv"), "summary": str(outdir / "summary.csv")}
     if overlay is not None:
         from ..io.images import save_png
-        from ..overlay import on_map, render_overlay
+        from ..overlay import render_overlay
 
-        save_png(render_overlay(on_map(solution.point, solution.grid), paths).image, overlay)
+        save_png(render_overlay(drawn(solution), paths).image, overlay)
         outputs["overlay"] = str(overlay)
     return rows, outputs
 

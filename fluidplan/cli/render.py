@@ -11,11 +11,12 @@ from ..errors import InputError
 from ..io.atomic import output_batch, preflight_outputs
 from ..io.images import save_gif, save_png, save_svg
 from ..io.traces import load_traces
-from ..overlay import DEFAULT_LAYERS, LEGENDS, SCALES, on_map, parse_layers, render_overlay
+from ..overlay import DEFAULT_LAYERS, LEGENDS, SCALES, parse_layers, render_overlay
 from ..overlay.animate import DEFAULT_FPS, DEFAULT_FRAMES, GIF_LAYERS, MAX_FPS, MAX_FRAMES
 from .console import emit_json, result, warn
 from .inputs import refuse_overwrite_inputs, solution_and_scenario
 from .options import _special_file, debug_option, json_option, quiet_option, scenario_option
+from .planning import drawn as picture_of
 
 EPILOG = f"""\b
 Examples:
@@ -143,7 +144,7 @@ def command(potential_path, paths_file, output, layers, scale, color_scale, lege
         raise click.BadParameter(f"is for an animation only; name the output *.gif "
                                  f"(got {output!r})", param_hint=f"'{flag}'")
     solution, scen, frame = solution_and_scenario(potential_path, scenario)
-    pot = on_map(solution.point, solution.grid)
+    pot = picture_of(solution)
     refuse_overwrite_inputs([output], [potential_path, paths_file, scen])
     preflight_outputs([output])
     traces, warnings = [], []

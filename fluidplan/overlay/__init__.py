@@ -185,31 +185,35 @@ def crop_margin(shape: tuple[int, int]) -> int:
 class _OnMap:
     """A potential solved on a robot's configuration space, seen on the map as loaded."""
 
-    def __init__(self, potential, grid: _Grid):
-        self._potential, self.grid = potential, grid
+    def __init__(self, potential, grid, sinks):
+        self._potential, self.grid, self.sinks = potential, grid, sinks
 
     def __getattr__(self, name):
         return getattr(self._potential, name)
 
 
-def on_map(potential, map_grid=None):
-    """``potential`` drawn over ``map_grid``, the map it was loaded from.
+def on_map(potential, map_grid=None, *, sinks=None):
+    """``potential`` drawn over ``map_grid``, the map it was loaded from, with the goal
+    markers of ``sinks`` (default: its own; e.g. every goal solved on the map).
 
     A potential solved for robots of a radius lives on their configuration
     space, whose blocked cells include every free cell within the radius of a
     wall.  The layers then draw the map's own walls, and those cells in a light
     grey (:data:`~fluidplan.overlay.colour.INFLATED_RGB`, keyed in the legend),
     rather than the inflated walls as if they were the map.  ``map_grid`` of
-    ``None``, or the potential's own grid, returns ``potential`` itself.
+    ``None``, or the potential's own grid, keeps the potential's.
     """
+    sinks = tuple(potential.sinks if sinks is None else sinks)
     if map_grid is None or map_grid is potential.grid:
-        return potential
+        if sinks == tuple(potential.sinks):
+            return potential
+        return _OnMap(potential, potential.grid, sinks)
     state = np.array(map_grid.state, dtype=np.uint8)
     free = np.asarray(potential.grid.free, dtype=bool)
     if state.shape != free.shape:
         raise ValueError(f"map of {state.shape} cells under a potential of {free.shape}")
     state[(state == 0) & ~free] = INFLATED
-    return _OnMap(potential, _Grid(state, free))
+    return _OnMap(potential, _Grid(state, free), sinks)
 
 
 def crop_box(potential, paths: Iterable = (), margin: int | None = None) -> Box:

@@ -120,6 +120,17 @@ def test_repeated_goal_solves_each_into_one_file(cli, room):
     assert r.code == 0, r.err
     end = last_poses(folder / "out" / "paths.csv")["start1"]
     assert (round(end["x"]), round(end["y"])) == (10, 5)
+    # a picture of the file marks both goals: the goal ring's dark centre at each
+    png = folder / "both.png"
+    r = cli("render", pot, "-o", png, "--no-crop", "--scale", "4", "--layers", "map,paths",
+            "--legend", "none")
+    assert r.code == 0, r.err
+    from PIL import Image
+
+    img = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    for gx, gy in ((35, 20), (10, 5)):
+        px = img[int(4 * (gy + 0.5)), int(4 * (gx + 0.5))]
+        assert px.max() < 60, (gx, gy, px)     # the halo colour, not the white free cell
 
 
 def test_a_reuse_file_lacking_a_goal_is_exit_2_naming_it(cli, room, room_potential):

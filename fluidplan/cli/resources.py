@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..core.potential import estimate_solve_bytes
@@ -12,29 +14,44 @@ from ..system import available_memory, hard_memory_limit, memory_limits
 __all__ = ["guard_memory", "available_memory", "memory_limit"]
 
 
-def guard_memory(problem: Problem, max_memory: int | None) -> int:
+def kept_goal_bytes(problem: Problem, goals=()) -> int:
+    """What every goal but the first keeps once solved: one float64 potential per cell for
+    the points and one per robot shape (the hierarchy and the solve's work arrays are
+    shared, one goal at a time).  Goals are told apart by cell, as the solver does."""
+    cells = {(int(math.floor(x)), int(math.floor(y)))
+             for x, y in [*goals, *(r.goal for r in problem.robots if r.goal is not None)]}
+    cells -= {(int(math.floor(s.x)), int(math.floor(s.y))) for s in problem.sinks}
+    shapes = {r.shape.key for r in problem.robots if r.shape is not None}
+    return len(cells) * 8 * problem.grid.free.size * (1 + len(shapes))
+
+
+def guard_memory(problem: Problem, max_memory: int | None, goals=()) -> int:
     """Refuse a solve whose memory estimate exceeds the limit, before allocating it.
 
     The cheap bounds come first: the map's size alone (a refusal without
     labelling its regions, which costs 4+ bytes a cell itself), then every
     free cell; only when the limit falls in between are the goal's regions
-    counted for the exact estimate.
+    counted for the exact estimate.  Goals beyond the first (``goals``, grid
+    ``(x, y)``, and the robots' own) add what each keeps
+    (:func:`kept_goal_bytes`).
     """
     grid = problem.grid
     limit, src = memory_limit(max_memory)
     factor = _virtual_factor(problem.solver.method, src)
+    kept = kept_goal_bytes(problem, goals)
+    also = f", and {_gib(kept)} GiB the further goals keep" if kept else ""
 
     def refuse(need: int, what: str):
         return ResourceError(
-            f"solving this map needs about {_gib(need)} GiB ({what}) but the limit is "
-            f"{_gib(limit)} GiB ({src})", path=grid.source)
+            f"solving this map needs about {_gib(need)} GiB ({what}{also}) but the limit "
+            f"is {_gib(limit)} GiB ({src})", path=grid.source)
 
     method = problem.solver.method
-    floor = int(factor * estimate_solve_bytes(grid.shape, 0, method))
+    floor = int(factor * estimate_solve_bytes(grid.shape, 0, method)) + kept
     if limit is not None and floor > limit:
         raise refuse(floor, f"at the least, for its {grid.width} x {grid.height} cells alone")
     n_free = int(np.count_nonzero(grid.free))
-    upper = int(factor * estimate_solve_bytes(grid.shape, n_free, method))
+    upper = int(factor * estimate_solve_bytes(grid.shape, n_free, method)) + kept
     if limit is None or upper <= limit:
         return upper
     labels = grid.regions
@@ -45,7 +62,7 @@ def guard_memory(problem: Problem, max_memory: int | None) -> int:
         if lab and lab not in seen:
             seen.add(lab)
             n += int(np.count_nonzero(labels == lab))
-    need = int(factor * estimate_solve_bytes(grid.shape, n, method))
+    need = int(factor * estimate_solve_bytes(grid.shape, n, method)) + kept
     if need > limit:
         raise refuse(need, f"{n:,} free cells to solve in a {grid.width} x {grid.height} map")
     return need

@@ -70,11 +70,11 @@ def command(scenario, outdir, robot_radius, goal_tolerance, clearance, spacing, 
     problem = scen.problem
     if robot_radius is not None:
         problem = replace(problem, robot_radius=robot_radius / scen.frame.cell_size)
-    guard_memory(problem, max_memory)
+    goals = [r.goal for r in scen.starts if r.goal is not None]
+    guard_memory(problem, max_memory, goals)
     progress = Progress("solving", quiet=quiet or as_json)
     try:
-        solution = solve(problem, callback=progress,
-                         goals=[r.goal for r in scen.starts if r.goal is not None])
+        solution = solve(problem, callback=progress, goals=goals)
     except InputError as exc:               # e.g. Eq. (2) per region (seed's point model)
         raise exc.at(path=scenario) from None
     except ConvergenceError as exc:

@@ -72,7 +72,7 @@ def command(map_path, scenario, output, goal, goal_tolerance, starts_file, solve
         robot_radius=robot_radius, goal_tolerance=goal_tolerance, starts_file=starts_file)
     refuse_overwrite_inputs([output], inputs)
     preflight_outputs([output])
-    guard_memory(problem, max_memory)
+    guard_memory(problem, max_memory, goals)
     t0 = time.perf_counter()
     progress = Progress("solving", quiet=quiet or as_json)
     try:

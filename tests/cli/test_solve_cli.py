@@ -689,3 +689,21 @@ def test_images_a_viewer_and_map_server_read_differently_are_refused(cli, room, 
     assert not (folder / "p.npz").exists()
     assert cli("solve", folder / "o1.png", "--goal", "35,20", "-o", folder / "p.npz",
                "-q").code == 0                      # orientation 1 is upright: read
+
+
+def test_max_memory_counts_what_further_goals_keep(cli, room):
+    """A limit that holds one goal's solve refuses the same solve for three goals: each
+    further goal keeps its own float64 potential, one per cell of the map."""
+    from fluidplan.core.potential import estimate_solve_bytes
+
+    folder, png, free = room
+    region = int(free.sum()) - 8
+    one = estimate_solve_bytes(free.shape, region)
+    kept = 2 * 8 * free.size                           # two further goals, points only
+    goals = ("--goal", "35,20", "--goal", "10,5", "--goal", "30,25")
+    r = cli("solve", png, *goals, "-o", folder / "p.npz", "--max-memory", str(one + kept - 1))
+    line = one_line_error(r, 2, "room.png", "needs about",
+                          f"{(one + kept) / 2**30:.3g} GiB", "further goals keep")
+    assert not (folder / "p.npz").exists(), line
+    assert cli("solve", png, *goals, "-o", folder / "p.npz", "--max-memory",
+               str(one + kept)).code == 0

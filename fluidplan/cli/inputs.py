@@ -18,7 +18,7 @@ from ..io.scenario import Scenario, goal_of, load_scenario
 from ..io.starts_csv import read_starts
 
 __all__ = ["resolve_problem", "refuse_overwrite_inputs", "collect_starts",
-           "solution_and_scenario"]
+           "solution_and_scenario", "with_goal_yaws"]
 
 
 def resolve_problem(map_arg, scenario_arg, goals=(), *, source_model=None, solver=None,
@@ -29,9 +29,11 @@ def resolve_problem(map_arg, scenario_arg, goals=(), *, source_model=None, solve
 
     The first ``--goal`` is the problem's goal (it replaces the scenario's); the other
     goals, the scenario's start list's and ``starts_file``'s are solved besides it.
-    Returns ``(problem, scenario or None, map file, inputs, further goals)``; ``inputs``
-    are what :func:`refuse_overwrite_inputs` must protect (the scenario, the maps
-    loaded), the further goals are grid ``(x, y)`` for :func:`fluidplan.api.solve`.
+    Returns ``(problem, scenario or None, map file, inputs, further goals, yaws)``;
+    ``inputs`` are what :func:`refuse_overwrite_inputs` must protect (the scenario, the
+    maps loaded), the further goals are grid ``(x, y)`` for :func:`fluidplan.api.solve`,
+    ``yaws`` the ``((x, y), theta)`` of the goals given with a heading
+    (:func:`with_goal_yaws`).
     """
     scenario = None
     goals = tuple(goals or ())
@@ -59,17 +61,19 @@ def resolve_problem(map_arg, scenario_arg, goals=(), *, source_model=None, solve
     tolerance = goal_tolerance
     if tolerance is None:
         tolerance = 0.0 if problem is None else problem.goal_tolerance * problem.frame.cell_size
-    placed = []
+    placed, yaws = [], []
     for g in goals:
         frame = problem.frame if problem is not None else Frame.for_grid(
             loaded.grid, loaded.default_frame)
         grid = problem.grid if problem is not None else loaded.grid
         try:
-            col, row, _ = goal_of(frame, grid, g, tolerance=tolerance)
+            col, row, theta = goal_of(frame, grid, g, tolerance=tolerance)
         except InputError as exc:
             raise InputError(exc.message, key="--goal", value=_text(g),
                              path=grid_path) from None     # name the map the goal is off
         placed.append((col, row))
+        if theta is not None:
+            yaws.append(((col, row), theta))
     if problem is None:
         problem = Problem(
             grid=loaded.grid, frame=Frame.for_grid(loaded.grid, loaded.default_frame),
@@ -102,7 +106,22 @@ def resolve_problem(map_arg, scenario_arg, goals=(), *, source_model=None, solve
     if robot_radius is not None:
         problem = replace(problem, robot_radius=robot_radius / problem.frame.cell_size)
     problem = replace(problem, goal_tolerance=tolerance / problem.frame.cell_size)
-    return problem, scenario, Path(map_path), inputs, extra
+    return problem, scenario, Path(map_path), inputs, extra, yaws
+
+
+def with_goal_yaws(solution: Solution, yaws) -> Solution:
+    """``solution`` with the heading asked at each goal of ``yaws`` (``((x, y), theta)``,
+    grid) kept on that goal's solution, so that ``potential.npz`` holds it."""
+    if not yaws:
+        return solution
+    sols = []
+    for sol in solution.by_goal:
+        theta = sol.goal_theta
+        for g, t in yaws:
+            if solution.for_goal(g) is sol:
+                theta = t
+        sols.append(replace(sol, goal_theta=theta, alternates=()))
+    return replace(sols[0], alternates=tuple(sols[1:]))
 
 
 def check_radius(solution: Solution, frame, robot_radius, scenario, potential_path,
@@ -243,6 +262,11 @@ def collect_starts(frame, scenario, start_args, starts_file, *, prefix="start", 
         except InputError as exc:
             raise InputError(exc.message, key="--start", value=_text(point)) from None
         starts.append(replace(robot, name=name))
+    if solution is not None:            # a goal solved with a heading: its robots end in it
+        for i, r in enumerate(starts):
+            sol = solution.for_goal(r.goal) if r.goal_theta is None else None
+            if sol is not None and sol.goal_theta is not None:
+                starts[i] = replace(r, goal_theta=sol.goal_theta)
     return starts
 
 

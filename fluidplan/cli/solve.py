@@ -10,7 +10,7 @@ from ..api import save_solution, solve
 from ..errors import ConvergenceError, InputError
 from ..io.atomic import output_batch, preflight_outputs
 from .console import Progress, emit_json, result, warn
-from .inputs import refuse_overwrite_inputs, resolve_problem
+from .inputs import refuse_overwrite_inputs, resolve_problem, with_goal_yaws
 from .notices import goal_notices, solver_notices
 from .options import (
     debug_option,
@@ -67,7 +67,7 @@ def command(map_path, scenario, output, goal, goal_tolerance, starts_file, solve
     map's multigrid hierarchy is built once for all of them.  The first --goal
     (else the scenario's goal) is the default goal of starts without their own.
     """
-    problem, scen, map_file, inputs, goals = resolve_problem(
+    problem, scen, map_file, inputs, goals, yaws = resolve_problem(
         map_path, scenario, goal, source_model=source_model, solver=solver, tol=tol,
         robot_radius=robot_radius, goal_tolerance=goal_tolerance, starts_file=starts_file)
     refuse_overwrite_inputs([output], inputs)
@@ -76,7 +76,7 @@ def command(map_path, scenario, output, goal, goal_tolerance, starts_file, solve
     t0 = time.perf_counter()
     progress = Progress("solving", quiet=quiet or as_json)
     try:
-        solution = solve(problem, callback=progress, goals=goals)
+        solution = with_goal_yaws(solve(problem, callback=progress, goals=goals), yaws)
     except (InputError, ConvergenceError) as exc:   # Eq. (2) per region, or no convergence
         where = scenario if scenario is not None and isinstance(exc, InputError) else map_file
         raise exc.at(path=where) from None

@@ -75,7 +75,9 @@ class Solution:
     same map (robots' own goals) are its ``alternates``; :meth:`for_goal` finds
     the one of a goal.  ``requested`` is the goal as asked when a goal
     tolerance moved the sink off it (``None``: the sink is the goal asked for),
-    ``tolerance`` that tolerance (cells).
+    ``tolerance`` that tolerance (cells).  ``goal_theta`` is the heading (grid
+    degrees) asked for at this goal (``solve --goal X,Y,YAW``), which a robot
+    heading here without a goal heading of its own ends in (``None``: none).
     """
 
     point: Potential
@@ -85,6 +87,7 @@ class Solution:
     alternates: tuple[Solution, ...] = ()
     requested: tuple[float, float] | None = None
     tolerance: float = 0.0
+    goal_theta: float | None = None
 
     @property
     def goal(self) -> tuple[float, float]:

@@ -164,6 +164,8 @@ def _goal_meta(j: int, sol: Solution, first: Solution) -> dict:
                               "row": sol.requested[1]}
     gx, gy = frame.from_grid(*sol.goal)
     entry["goal"] = [float(gx), float(gy)]
+    if sol.goal_theta is not None:
+        entry["yaw"] = float(frame.theta_from_grid(sol.goal_theta))
     if j == 0:
         return entry
     pot = sol.point
@@ -609,7 +611,8 @@ def load_solution(path, *, expect=None) -> tuple[Solution, dict]:
         spaces = _shape_spaces(path, members, meta, point, grid)
         first = Solution(point, spaces, radius=radius, map_grid=grid if radius > 0 else None,
                          requested=_requested(path, meta, 0),
-                         tolerance=_tolerance(path, meta, point.frame))
+                         tolerance=_tolerance(path, meta, point.frame),
+                         goal_theta=_goal_yaw(path, meta, 0, point.frame))
         others = _goal_solutions(path, members, meta, first)
     return replace(first, alternates=others), meta
 
@@ -640,6 +643,17 @@ def _requested(path, meta: dict, j: int) -> tuple[float, float] | None:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise _fail(path, f"meta.goals[{j}].asked.{k} must be a finite number")
     return float(req["col"]), float(req["row"])
+
+
+def _goal_yaw(path, meta: dict, j: int, frame: Frame) -> float | None:
+    """The heading asked at goal ``j`` (``meta.goals[j].yaw``, frame units) in grid degrees."""
+    goals = _goals_meta(path, meta)
+    if not goals or goals[j].get("yaw") is None:
+        return None
+    v = goals[j]["yaw"]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise _fail(path, f"meta.goals[{j}].yaw must be a finite number or absent")
+    return float(frame.theta_to_grid(v))
 
 
 def _tolerance(path, meta: dict, frame: Frame) -> float:
@@ -708,7 +722,8 @@ def _goal_solutions(path: Path, members: dict[str, _Member], meta: dict, first: 
             spaces[base.shape.key] = ShapeSpace(base.shape, base.cfree, potential,
                                                 e["reason"], base.tables)
         out.append(Solution(point, spaces, radius=first.radius, map_grid=first.map_grid,
-                            requested=_requested(path, meta, j), tolerance=first.tolerance))
+                            requested=_requested(path, meta, j), tolerance=first.tolerance,
+                            goal_theta=_goal_yaw(path, meta, j, first.frame)))
     if extra - used:
         raise _fail(path, f"{sorted(extra - used)[0]!r} belongs to no goal of meta.goals")
     return tuple(out)

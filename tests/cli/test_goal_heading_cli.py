@@ -76,6 +76,39 @@ def test_shaped_and_point_robots_end_in_the_goal_yaw_in_radians(cli, tmp_path):
     assert angle_diff(last["theta"], move) <= 1e-5
 
 
+def test_solve_goal_with_a_yaw_is_kept_for_plan_reuse(cli, tmp_path):
+    """``solve --goal X,Y,YAW`` keeps the yaw in potential.npz: starts heading to that goal
+    without a heading of their own end in it, one with its own goal_theta in that."""
+    m = ros_map(tmp_path, room())
+    pot = tmp_path / "p.npz"
+    r = cli("solve", m, "--goal", "2.0,1.0,1.2", "--goal", "0.5,1.5,-2.0", "-o", pot, "-q")
+    assert r.code == 0, r.err
+    starts = tmp_path / "st.csv"
+    starts.write_text("x,y,name,goal_x,goal_y,goal_theta\n-0.5,-0.5,a,,,\n"
+                      "0.0,0.0,b,0.5,1.5,\n2.5,-0.5,c,2.0,1.0,0.3\n")
+    r = cli("plan", "--reuse", pot, "--starts", starts, "--start", "-0.5,1.5", "-o",
+            tmp_path / "o", "-q")
+    assert r.code == 0, r.err
+    paths = rows_of(tmp_path / "o" / "paths.csv")
+    want = {"a": (2.0, 1.0, 1.2), "b": (0.5, 1.5, -2.0), "c": (2.0, 1.0, 0.3),
+            "start1": (2.0, 1.0, 1.2)}
+    for name, (gx, gy, yaw) in want.items():
+        last = paths[name][-1]
+        assert math.hypot(last["x"] - gx, last["y"] - gy) <= 0.05 * math.sqrt(2) / 2 + 1e-9
+        assert angle_diff(last["theta"], yaw) <= 1e-6, (name, last)
+    # a goal solved without a yaw keeps the arrival heading
+    r = cli("solve", m, "--goal", "2.0,1.0", "-o", tmp_path / "q.npz", "-q")
+    assert r.code == 0, r.err
+    r = cli("plan", "--reuse", tmp_path / "q.npz", "--start", "-0.5,-0.5", "-o",
+            tmp_path / "o2", "-q")
+    poses = rows_of(tmp_path / "o2" / "paths.csv")["start1"]
+    last = poses[-1]
+    before = [p for p in poses if math.hypot(p["x"] - last["x"], p["y"] - last["y"]) > 1e-6][-1]
+    move = math.atan2(last["y"] - before["y"], last["x"] - before["x"])
+    assert angle_diff(last["theta"], move) <= 1e-5
+    assert angle_diff(last["theta"], 1.2) > 0.1          # the premise: not the other's yaw
+
+
 def test_a_goal_heading_the_robot_cannot_turn_to_says_so(cli, tmp_path):
     # a corridor 6 cells (0.3 m) wide: a 0.6 x 0.2 m robot passes along it, never across;
     # it may turn round only in the room on its way (columns 30-49)

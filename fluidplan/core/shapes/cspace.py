@@ -12,11 +12,14 @@ kept with the solution:
   footprint, the pose is free at every heading (*open*); where it is
   certainly below the footprint's inscribed radius about its origin, free at
   none.  Only the band in between is tested heading by heading.
-* In the band, the number of blocked cells under the footprint's raster is
-  summed row by row from prefix sums of the blocked mask (two gathers per
-  raster row), exactly, in integers.  A centrally symmetric footprint (a
-  rectangle) reuses heading ``k`` for ``k + K/2``: turned half round about its
-  origin it covers the same points.
+* In the band, one phase and heading at a time for the whole map at once: the
+  footprint's raster is a run of columns per row, and for each run (first and
+  last column offset) the map is tabulated once, bit-packed 64 cells a word,
+  with which cells have a blocked cell in such a run beside them (from prefix
+  sums of the blocked mask, exactly); the cells where the raster meets a wall
+  are the OR of the raster's runs, each shifted by its row.  A centrally
+  symmetric footprint (a rectangle) reuses heading ``k`` for ``k + K/2``:
+  turned half round about its origin it covers the same points.
 
 A cell is in ``cfree`` when some position based in it fits at some heading;
 that is the space the shape's potential is solved on (DESIGN-NOTES §5), so the
@@ -209,48 +212,33 @@ def _intervals(cells: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(dr[a]), int(dc[a]), int(dc[b])) for a, b in zip(starts, ends, strict=True)]
 
 
-def _boxes(cells: np.ndarray) -> tuple[tuple[int, int, int, int], tuple[int, int, int, int]]:
-    """The bounding box of a raster ``(drow, dcol)`` and a large box inside it, as
-    ``(first row, first col, last row, last col)``."""
-    r0, c0 = cells.min(axis=0)
-    r1, c1 = cells.max(axis=0)
-    mask = np.zeros((r1 - r0 + 1, c1 - c0 + 1), dtype=bool)
-    mask[cells[:, 0] - r0, cells[:, 1] - c0] = True
-    # a large box inside: the centre row's run (or the centre column's), grown across the
-    # rows (columns) that hold all of it
-    best = (0, (int(r0), int(c0), int(r0) - 1, int(c0) - 1))
-    for m, flip in ((mask, False), (mask.T, True)):
-        mid = m.shape[0] // 2
-        run = np.flatnonzero(m[mid])
-        if run.size == 0:
-            continue
-        lo, hi = int(run[0]), int(run[-1])
-        if not m[mid, lo:hi + 1].all():
-            continue
-        full = m[:, lo:hi + 1].all(axis=1)
-        top, bot = mid, mid
-        while top > 0 and full[top - 1]:
-            top -= 1
-        while bot < m.shape[0] - 1 and full[bot + 1]:
-            bot += 1
-        area = (bot - top + 1) * (hi - lo + 1)
-        if area > best[0]:
-            box = (top, lo, bot, hi) if not flip else (lo, top, hi, bot)
-            best = (area, (int(r0 + box[0]), int(c0 + box[1]), int(r0 + box[2]),
-                           int(c0 + box[3])))
-    return (int(r0), int(c0), int(r1), int(c1)), best[1]
+class _RowRuns:
+    """Which cells have a blocked cell in a run of columns beside them, bit-packed.
 
+    ``get(a, b)[R]`` packs, for each map column ``c`` (bit ``c % 8`` of byte
+    ``c // 8``, as 64-bit words), whether the padded blocked mask holds a blocked
+    cell in row ``R`` between columns ``c + pad + a`` and ``c + pad + b``.  A
+    footprint's raster is a few such runs, one per row, so the cells where it
+    meets a wall at one phase and heading are the OR of a few rows of these
+    (64 cells a word), shifted by the runs' rows.
+    """
 
-def _box_count(sat: np.ndarray, stride: int, base: np.ndarray, r0: int, c0: int, r1: int,
-               c1: int) -> np.ndarray:
-    """Blocked cells in the box ``[r0, r1] x [c0, c1]`` about each position (summed-area table)."""
-    if r1 < r0 or c1 < c0:
-        return np.zeros(base.size, dtype=np.int32)
-    out = np.take(sat, base + ((r1 + 1) * stride + c1 + 1))
-    out -= np.take(sat, base + (r0 * stride + c1 + 1))
-    out -= np.take(sat, base + ((r1 + 1) * stride + c0))
-    out += np.take(sat, base + (r0 * stride + c0))
-    return out
+    def __init__(self, blocked: np.ndarray, pad: int, w: int) -> None:
+        self.prefix = np.zeros((blocked.shape[0], blocked.shape[1] + 1), dtype=np.int32)
+        np.cumsum(blocked, axis=1, out=self.prefix[:, 1:])
+        self.pad, self.w = pad, w
+        self.words = -(-w // 64)
+        self._runs: dict[tuple[int, int], np.ndarray] = {}
+
+    def get(self, a: int, b: int) -> np.ndarray:
+        got = self._runs.get((a, b))
+        if got is None:
+            p, w = self.pad, self.w
+            hit = (self.prefix[:, p + b + 1:p + b + 1 + w] - self.prefix[:, p + a:p + a + w]) > 0
+            packed = np.zeros((hit.shape[0], self.words * 8), dtype=np.uint8)
+            packed[:, :-(-w // 8)] = np.packbits(hit, axis=1, bitorder="little")
+            got = self._runs[(a, b)] = packed.view(np.uint64)
+        return got
 
 
 def _centrally_symmetric(outline: np.ndarray) -> bool:
@@ -267,19 +255,10 @@ def _compute_tables(free: np.ndarray, fp: Footprint) -> CspaceTables:
     reach = fp.radius + math.sqrt(2.0) * margin      # the grown footprint lies in this disc
     r_in = inscribed_radius(fp.outline)
     pad = int(math.ceil(reach)) + 3
-    blocked = np.pad(~free, pad, constant_values=True)
-    # prefix[r, c] = blocked cells in row r left of column c
-    prefix = np.zeros((blocked.shape[0], blocked.shape[1] + 1), dtype=np.int32)
-    np.cumsum(blocked, axis=1, out=prefix[:, 1:])
-    stride = prefix.shape[1]
-    flat = prefix.ravel()
-    # sat[r, c] = blocked cells above row r and left of column c (a summed-area table)
-    sat = np.zeros((blocked.shape[0] + 1, blocked.shape[1] + 1), dtype=np.int32)
-    np.cumsum(prefix[:, 1:], axis=0, out=sat[1:, 1:])
-    sat_stride = sat.shape[1]
-    sat_flat = sat.ravel()
+    runs = _RowRuns(np.pad(~free, pad, constant_values=True), pad, w)
     # a centrally symmetric footprint covers the same cells turned half round, at any phase
     symmetric = k_count % 2 == 0 and _centrally_symmetric(fp.outline)
+    todo = k_count // 2 if symmetric else k_count
     opens, bands, bits = [], [], []
     for py in range(sub):
         for px in range(sub):
@@ -288,32 +267,23 @@ def _compute_tables(free: np.ndarray, fp: Footprint) -> CspaceTables:
             none = ~free | (upper + off < r_in - 1e-9) if r_in > 0 else np.zeros_like(free)
             band = np.flatnonzero(~is_open & ~none)
             rows, cols = np.divmod(band, w)
-            base = (rows + pad) * stride + cols + pad       # flat index into ``prefix``
-            base_sat = (rows + pad) * sat_stride + cols + pad   # flat index into ``sat``
-            fits = np.zeros((band.size, k_count), dtype=bool)
-            todo = range(k_count // 2) if symmetric else range(k_count)
-            for k in todo:
-                hit = fp.cells_hit(px, py, k)
-                # the raster's bounding box free: the pose is free; a box inside the raster
-                # blocked: it is not; only the rest is summed row by row
-                (r0, c0, r1, c1), (i0, j0, i1, j1) = _boxes(hit)
-                outer = _box_count(sat_flat, sat_stride, base_sat, r0, c0, r1, c1)
-                inner = _box_count(sat_flat, sat_stride, base_sat, i0, j0, i1, j1)
-                fits[:, k] = outer == 0
-                rest = np.flatnonzero((outer > 0) & (inner == 0))
-                if rest.size == 0:
-                    continue
-                b_rest = base[rest]
-                count = np.zeros(rest.size, dtype=np.int32)
-                for dr, a, b in _intervals(hit):
-                    count += np.take(flat, b_rest + (dr * stride + b + 1))
-                    count -= np.take(flat, b_rest + (dr * stride + a))
-                fits[rest, k] = count == 0
+            # where each band cell's bit lies in a packed row of ``runs``
+            at = rows * (runs.words * 8) + (cols >> 3)
+            shift = (cols & 7).astype(np.uint8)
+            hits = np.zeros((k_count, band.size), dtype=np.uint8)
+            for k in range(todo):
+                # the cells where the raster at (phase, k) meets a blocked cell: the OR,
+                # over its row runs (drow, first dcol, last dcol), of the rows drow below
+                acc = np.zeros((h, runs.words), dtype=np.uint64)
+                for dr, a, b in _intervals(fp.cells_hit(px, py, k)):
+                    acc |= runs.get(a, b)[pad + dr:pad + dr + h]
+                hits[k] = np.take(acc.view(np.uint8).ravel(), at) >> shift
             if symmetric:
-                fits[:, k_count // 2:] = fits[:, :k_count // 2]
+                hits[todo:] = hits[:todo]
+            fits = (hits & 1) ^ 1
             opens.append(is_open)
             bands.append(band + (py * sub + px) * n)
-            bits.append(np.packbits(fits, axis=1, bitorder="little"))
+            bits.append(np.packbits(fits, axis=0, bitorder="little").T)
     return CspaceTables(sub=sub, headings=k_count, margin=margin, open=np.stack(opens),
                         band=np.concatenate(bands).astype(np.int64),
-                        bits=np.concatenate(bits, axis=0))
+                        bits=np.ascontiguousarray(np.concatenate(bits, axis=0)))

@@ -59,3 +59,36 @@ def test_every_lattice_pose_is_free_exactly_where_its_grown_footprint_meets_no_w
                 for k in range(kk):
                     assert cs.lattice_free(ix, iy, k) == cs.pose_free(ix / sub, iy / sub,
                                                                       cs.fp.theta(k))
+
+
+def test_the_tables_agree_with_the_raster_shifted_over_a_map_wider_than_a_word():
+    # the packed rows (64 cells a word, 141 columns: two whole words and part of a third)
+    # against the raster of each phase and heading OR-ed over the blocked mask cell by cell
+    rng = np.random.default_rng(11)
+    free = rng.random((24, 141)) > 0.04
+    free[[0, -1], :] = free[:, [0, -1]] = False
+    free[8:16, 60:70] = True           # some room across the first word's end
+    for shape in (Shape("rectangle", length=5, width=2.5),
+                  Shape("polygon", points=[[-2, -1], [2, -1], [2, 1], [-0.5, 1], [-0.5, 0],
+                                           [-2, 0]])):
+        cs = ConfigurationSpace(free, shape)
+        t, fp = cs.tables, cs.fp
+        h, w = free.shape
+        pad = int(np.ceil(fp.radius + fp.margin)) + 8
+        blocked = np.pad(~free, pad, constant_values=True)
+        bits = np.unpackbits(t.bits, axis=1, bitorder="little", count=fp.K).astype(bool)
+        checked = 0
+        for py in range(fp.sub):
+            for px in range(fp.sub):
+                p = py * fp.sub + px
+                got = np.zeros((fp.K, h * w), dtype=bool)
+                got[:, t.open[p].ravel()] = True
+                mine = (t.band >= p * h * w) & (t.band < (p + 1) * h * w)
+                got[:, t.band[mine] - p * h * w] = bits[mine].T
+                for k in range(fp.K):
+                    hit = np.zeros((h, w), dtype=bool)
+                    for dr, dc in fp.cells_hit(px, py, k):
+                        hit |= blocked[pad + dr:pad + dr + h, pad + dc:pad + dc + w]
+                    assert np.array_equal(got[k], ~hit.ravel())
+                    checked += int((~hit).sum())
+        assert checked > 0

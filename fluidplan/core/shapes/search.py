@@ -294,6 +294,15 @@ def distance_to(mask: np.ndarray, cell, *, corners: bool = False) -> np.ndarray:
 
 # -- the lattice as a graph of arcs of free headings -----------------------------------------
 
+#: set bits of each byte
+_POP8 = np.array([bin(b).count("1") for b in range(256)], dtype=np.uint8)
+#: ``_NTH[b, i]``: where the ``i``-th set bit of the byte ``b`` is
+_NTH = np.array([[i for i in range(8) if b >> i & 1] + [0] * (8 - bin(b).count("1"))
+                 for b in range(256)], dtype=np.uint8)
+#: ``_UPTO[s]``: the bits ``0..s`` of a byte
+_UPTO = np.array([(2 << s) - 1 for s in range(8)], dtype=np.uint8)
+
+
 @dataclass(frozen=True, eq=False)
 class ArcGraph:
     """The lattice with its headings grouped into *arcs*, one graph node each.
@@ -301,7 +310,7 @@ class ArcGraph:
     At a lattice position the free headings form arcs: runs of consecutive
     headings, circularly.  The robot turns on the spot from any heading of an
     arc to any other (every heading between is free there), so one node stands
-    for the whole arc; an open position is one arc of every heading.  A
+    for the whole arc; a position free at every heading is one node.  A
     translation joins arc ``A`` at ``P`` to arc ``B`` at a neighbour ``Q`` when
     some heading lies in both; two arcs of a circle meet exactly when one holds
     the other's first heading, so each arc emits one edge per direction, to the
@@ -309,19 +318,26 @@ class ArcGraph:
     lattice's connectivity exactly (the moves of :func:`lattice_search`) with one
     node per arc instead of one per heading: 1.6M nodes for an AMR on the whole
     of Willow Garage's map at 80 headings, against 18M free band poses.
+
+    A position whose headings form arcs (a *part* row) keeps them packed, as
+    the tables do: its free headings, its arcs' first headings, and how many arcs
+    start in the bytes before each byte, so that the arc holding a heading is a
+    count of the starts up to it (the arc before the first start wraps round
+    from the last).
     """
 
     sub: int
     headings: int
     width: int            #: lattice positions per row (``w * sub``)
     height: int           #: lattice rows (``h * sub``)
-    state: np.ndarray     #: per lattice index: its node where open, -2 - its band row, or -1
+    state: np.ndarray     #: per lattice index: its node where one, -2 - its part row, or -1
     node_pos: np.ndarray  #: lattice index ``iy * width + ix`` of each node
-    node_row: np.ndarray  #: band row of each node, -1 at an open position
-    row_first: np.ndarray  #: first node of each band row's arcs
-    row_arcs: np.ndarray  #: how many arcs each band row has
-    row_part: np.ndarray  #: each band row's row of ``labels``; -1 all headings free, -2 none
-    labels: np.ndarray    #: (partly free rows, headings) arc of each heading, -1 where blocked
+    node_part: np.ndarray  #: part row of each node, -1 at a position that is one node
+    part_first: np.ndarray  #: first node of each part row's arcs
+    part_arcs: np.ndarray  #: how many arcs each part row has
+    free_b: np.ndarray    #: (part rows, bytes) free headings, bit ``k % 8`` of byte ``k // 8``
+    start_b: np.ndarray   #: (part rows, bytes) the first heading of each arc, so packed
+    before_b: np.ndarray  #: (part rows, bytes) arcs starting in the bytes before
     graph: sp.csr_matrix
     cost: np.ndarray | None = None  #: the per-cell step cost the graph was built with
     trees: dict = field(default_factory=dict)  #: goal cell -> its shortest-path tree
@@ -333,106 +349,121 @@ class ArcGraph:
         a step costs its length times the mean ``cost`` of its two positions' cells."""
         t = cs.tables
         sub, kk, h, w = t.sub, t.headings, cs.h, cs.w
-        n, width = h * w, w * sub
-        # lattice index of every (phase, cell) of the tables; rows and nodes in lattice
-        # order, so that the neighbours' lookups below run through memory in order
-        cy, cx = np.divmod(np.arange(n), w)
-        phase_pos = np.concatenate([(cy * sub + py) * width + cx * sub + px
-                                    for py in range(sub) for px in range(sub)])
-        band_pos = phase_pos[t.band]
-        open_pos = phase_pos[np.flatnonzero(t.open.reshape(-1))]
+        n, width, height = h * w, w * sub, h * sub
+        n_lat = height * width
+
+        def lattice_index(flat: np.ndarray) -> np.ndarray:
+            # ``phase * n + cell`` of the tables -> lattice index
+            phase, cell = np.divmod(flat, n)
+            (py, px), (cy, cx) = np.divmod(phase, sub), np.divmod(cell, w)
+            return (cy * sub + py) * width + cx * sub + px
+
+        band_pos = lattice_index(t.band)
+        open_pos = lattice_index(np.flatnonzero(t.open.reshape(-1)))
         rows = np.arange(band_pos.size)
         if region is not None:
             rows = rows[_in_region(band_pos, width, sub, region)]
             open_pos = open_pos[_in_region(open_pos, width, sub, region)]
+        # rows and nodes in lattice order, so that the neighbours' lookups below run
+        # through memory in order
         rows = rows[np.argsort(band_pos[rows], kind="stable")]
         band_pos = band_pos[rows]
         bits = t.bits[rows]
         open_pos = np.sort(open_pos)
-        # rows free at every heading and at none, from the packed bits; the rest unpacked
+        # rows free at every heading and at none, from the packed bits
         whole, rest = divmod(kk, 8)
         full = (bits[:, :whole] == 255).all(axis=1)
         if rest:
             full &= (bits[:, whole] & ((1 << rest) - 1)) == (1 << rest) - 1
         empty = ~bits.any(axis=1)
         part = np.flatnonzero(~full & ~empty)
-        free = np.unpackbits(bits[part], axis=1, bitorder="little", count=kk).view(bool)
-        first = free & ~np.roll(free, 1, axis=1)
-        n_first = first.sum(axis=1)
-        labels = np.cumsum(first, axis=1, dtype=np.int16)
-        labels -= 1
-        # headings before a row's first start belong to the arc that wraps round its end
-        wrap = free & (labels < 0)
-        labels[wrap] = np.broadcast_to((n_first - 1).astype(np.int16)[:, None],
-                                       labels.shape)[wrap]
-        labels[~free] = -1
-        row_part = np.where(full, -1, -2).astype(np.int64)
-        row_part[part] = np.arange(part.size)
+        free_b = bits[part]
+        # an arc starts at a free heading whose predecessor (circularly) is blocked
+        prev = np.empty_like(free_b)
+        prev[:, 1:] = (free_b[:, 1:] << 1) | (free_b[:, :-1] >> 7)
+        prev[:, 0] = (free_b[:, 0] << 1) | ((free_b[:, (kk - 1) >> 3] >> ((kk - 1) & 7)) & 1)
+        start_b = free_b & ~prev
+        pop = _POP8[start_b]
+        part_arcs = pop.sum(axis=1, dtype=np.int64)
+        before_b = np.zeros_like(pop)
+        for j in range(1, pop.shape[1]):
+            before_b[:, j] = before_b[:, j - 1] + pop[:, j - 1]
+        # nodes: one per open position, then the band rows' in lattice order
         row_arcs = full.astype(np.int64)
-        row_arcs[part] = n_first
-        n_lat = h * sub * width
+        row_arcs[part] = part_arcs
         n_open = open_pos.size
-        index = np.int32 if max(n_lat, band_pos.size + 2, n_open) < 2**31 - 1 else np.int64
+        row_first = n_open + np.cumsum(row_arcs) - row_arcs
+        n_nodes = n_open + int(row_arcs.sum())
+        index = np.int32 if max(n_lat, n_nodes + 2, part.size + 2) < 2**31 - 1 else np.int64
         state = np.full(n_lat, -1, dtype=index)
         state[open_pos] = np.arange(n_open)
-        state[band_pos] = -2 - np.arange(band_pos.size)
-        row_first = n_open + np.cumsum(row_arcs) - row_arcs
-        # the arcs: of partly free rows in label order per row, then one per whole row
-        prow, ks = np.nonzero(first)
         full_rows = np.flatnonzero(full)
-        arc_row = np.concatenate([part[prow], full_rows])
-        arc_k = np.concatenate([ks, np.zeros(full_rows.size, dtype=ks.dtype)])
-        arc_node = row_first[arc_row] + np.concatenate(
-            [labels[prow, ks], np.zeros(full_rows.size, np.int16)])
-        n_nodes = n_open + int(row_arcs.sum())
+        state[band_pos[full_rows]] = row_first[full_rows]
+        state[band_pos[part]] = -2 - np.arange(part.size)
+        part_first = row_first[part]
+        # the arcs' first headings: each set bit of start_b, by row, then heading
+        flat = start_b.ravel()
+        at = np.flatnonzero(flat)
+        cnt = _POP8[flat[at]].astype(np.int64)
+        at_bit = np.repeat(at, cnt)
+        nth = np.arange(at_bit.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        arc_part, arc_byte = np.divmod(at_bit, start_b.shape[1])
+        arc_k = arc_byte * 8 + _NTH[flat[at_bit], nth]
+        del at, cnt, at_bit, nth, arc_byte
+        arc_node = part_first[arc_part] + (np.arange(arc_part.size)
+                                           - (np.cumsum(part_arcs) - part_arcs)[arc_part])
         node_pos = np.empty(n_nodes, dtype=np.int64)
         node_pos[:n_open] = open_pos
-        node_pos[arc_node] = band_pos[arc_row]
-        node_row = np.full(n_nodes, -1, dtype=np.int64)
-        node_row[arc_node] = arc_row
-        out = cls(sub=sub, headings=kk, width=width, height=h * sub, state=state,
-                  node_pos=node_pos, node_row=node_row, row_first=row_first,
-                  row_arcs=row_arcs, row_part=row_part, labels=labels,
+        node_pos[row_first[full_rows]] = band_pos[full_rows]
+        node_pos[arc_node] = band_pos[part[arc_part]]
+        node_part = np.full(n_nodes, -1, dtype=index)
+        node_part[arc_node] = arc_part
+        out = cls(sub=sub, headings=kk, width=width, height=height, state=state,
+                  node_pos=node_pos, node_part=node_part, part_first=part_first,
+                  part_arcs=part_arcs, free_b=free_b, start_b=start_b, before_b=before_b,
                   graph=sp.csr_matrix((n_nodes, n_nodes)), cost=cost)
         # each node's first heading (0 for a whole circle) and its edges
-        src_node = np.arange(n_nodes)
         src_k = np.zeros(n_nodes, dtype=np.int64)
         src_k[arc_node] = arc_k
-        iy, ix = np.divmod(node_pos, width)
-        node_cost = None if cost is None else cost[iy // sub, ix // sub]
-        heads, tails, weights = [], [], []
-        for dx, dy, step in _TRANSLATIONS:
-            nx, ny = ix + dx, iy + dy
-            inside = (nx >= 0) & (nx < width) & (ny >= 0) & (ny < h * sub)
-            got = out.nodes_at(ny[inside] * width + nx[inside], src_k[inside])
-            ok = got >= 0
-            a, b = src_node[inside][ok], got[ok]
-            heads.append(a.astype(index))
-            tails.append(b.astype(index))
-            weights.append(np.full(a.size, step / sub) if node_cost is None else
-                           step / sub * 0.5 * (node_cost[a] + node_cost[b]))
-        del src_node, src_k, iy, ix
-        graph = sp.csr_matrix((np.concatenate(weights),
-                               (np.concatenate(heads), np.concatenate(tails))),
-                              shape=(n_nodes, n_nodes))
-        del heads, tails, weights
-        # both ways: an edge emitted from either end (the same weight, so the larger of
-        # the two entries is the edge); searched as directed, with no transpose per search
-        object.__setattr__(out, "graph", graph.maximum(graph.T.tocsr()).tocsr())
+        del arc_node, arc_k, arc_part
+        # a position on the lattice's edge has its footprint off the map (blocked), so
+        # every node's neighbours are lattice positions; checked, not assumed
+        grid = state.reshape(height, width)
+        edge = bool((grid[[0, -1], :] != -1).any() or (grid[:, [0, -1]] != -1).any())
+        iy, ix = np.divmod(node_pos, width) if edge else (None, None)
+        ends = np.empty((len(_TRANSLATIONS), n_nodes), dtype=index)
+        for d, (dx, dy, _) in enumerate(_TRANSLATIONS):
+            q = node_pos + (dy * width + dx)
+            if edge:
+                inside = (ix + dx >= 0) & (ix + dx < width) & (iy + dy >= 0) & (iy + dy < height)
+                ends[d] = np.where(inside, out.nodes_at(np.where(inside, q, 0), src_k), -1)
+            else:
+                ends[d] = out.nodes_at(q, src_k)
+        del src_k, iy, ix
+        object.__setattr__(out, "graph", _symmetric_graph(ends, node_pos, cost, w, sub))
         return out
+
+    def _label(self, part: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """The arc (0, 1, ... within its row) of each part row holding heading ``k``, -1
+        where the heading is blocked there."""
+        j = part * self.free_b.shape[1] + (k >> 3)
+        s = k & 7
+        starts = self.start_b.ravel()[j]
+        lab = self.before_b.ravel()[j].astype(np.int64)
+        lab += _POP8[starts & _UPTO[s]]
+        lab -= 1
+        wraps = np.flatnonzero(lab < 0)
+        lab[wraps] = self.part_arcs[part[wraps]] - 1
+        lab[((self.free_b.ravel()[j] >> s) & 1) == 0] = -1
+        return lab
 
     def nodes_at(self, q: np.ndarray, k: np.ndarray) -> np.ndarray:
         """The node holding heading ``k`` at each lattice index ``q``, -1 where none."""
-        st = self.state[q]
-        out = np.maximum(st, -1).astype(np.int64)
-        at = np.flatnonzero(st <= -2)
-        row = -2 - st[at].astype(np.int64)
-        part = self.row_part[row]
-        node = np.where(part == -1, self.row_first[row], -1)
-        p = np.flatnonzero(part >= 0)
-        lab = self.labels[part[p], k[at[p]]].astype(np.int64)
-        node[p] = np.where(lab >= 0, self.row_first[row[p]] + lab, -1)
-        out[at] = node
+        out = self.state[q].astype(np.int64)
+        at = np.flatnonzero(out <= -2)
+        part = -2 - out[at]
+        lab = self._label(part, k[at])
+        out[at] = np.where(lab >= 0, self.part_first[part] + lab, -1)
         return out
 
     def arc_at(self, ix: int, iy: int, k: int) -> int:
@@ -444,14 +475,11 @@ class ArcGraph:
 
     def holds(self, node: int, k: int) -> bool:
         """Is heading ``k`` in the arc ``node``?"""
-        row = int(self.node_row[node])
-        if row < 0:
-            return True
-        part = int(self.row_part[row])
+        part = int(self.node_part[node])
         if part < 0:
-            return part == -1
-        lab = int(self.labels[part, k % self.headings])
-        return lab >= 0 and int(self.row_first[row]) + lab == node
+            return True
+        lab = int(self._label(np.array([part]), np.array([k % self.headings]))[0])
+        return lab >= 0 and int(self.part_first[part]) + lab == node
 
     def nodes_on_cell(self, cell: tuple[int, int]) -> np.ndarray:
         """The nodes whose lattice position lies in ``cell`` (SPEC's rounding)."""
@@ -464,8 +492,8 @@ class ArcGraph:
         q = (ys[:, None] * width + xs[None, :]).ravel()
         st = self.state[q].astype(np.int64)
         out = [st[st >= 0]]
-        for row in -2 - st[st <= -2]:
-            out.append(self.row_first[row] + np.arange(self.row_arcs[row]))
+        for part in -2 - st[st <= -2]:
+            out.append(self.part_first[part] + np.arange(self.part_arcs[part]))
         return np.concatenate(out)
 
     def tree(self, goal_cell: tuple[int, int]) -> ShortestTree:
@@ -512,6 +540,68 @@ class ArcGraph:
             y, x = divmod(int(self.node_pos[b]), width)
             out.append((x, y, k))
         return out
+
+
+#: the index in ``_TRANSLATIONS`` of each move's reverse
+_REVERSE = [next(j for j, (ex, ey, _) in enumerate(_TRANSLATIONS) if (ex, ey) == (-dx, -dy))
+            for dx, dy, _ in _TRANSLATIONS]
+
+
+def _symmetric_graph(ends: np.ndarray, node_pos: np.ndarray, cost: np.ndarray | None,
+                     w: int, sub: int) -> sp.csr_matrix:
+    """The arcs' graph from each node's edge per move (``ends[move, node]``, -1 where none),
+    both ways, each edge once, as CSR (searched as directed, with no transpose per search).
+
+    An edge emitted from either end is one edge: from ``u`` toward ``v`` unless ``v``
+    emitted it back.  A step costs its length times the mean ``cost`` of the cells
+    its two positions are based in.
+    """
+    moves, n = ends.shape
+    step = np.array([s / sub for _, _, s in _TRANSLATIONS])
+    node_cost = None
+    if cost is not None:
+        iy, ix = np.divmod(node_pos, w * sub)
+        node_cost = cost.ravel()[(iy // sub) * w + ix // sub]
+        del iy, ix
+    valid = ends >= 0
+    src = np.arange(n, dtype=ends.dtype)
+    # the reverse of each edge its far end did not emit
+    back_row, back_col, back_move = [], [], []
+    for d in range(moves):
+        u = src[valid[d]]
+        v = ends[d, valid[d]]
+        lone = ends[_REVERSE[d], v] != u
+        back_row.append(v[lone])
+        back_col.append(u[lone])
+        back_move.append(np.full(int(lone.sum()), d, dtype=np.int8))
+    back_row, back_col = np.concatenate(back_row), np.concatenate(back_col)
+    back_move = np.concatenate(back_move)
+    forward = valid.sum(axis=0, dtype=np.int64)
+    back = np.bincount(back_row, minlength=n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(forward + back, out=indptr[1:])
+    nnz = int(indptr[-1])
+    index = ends.dtype if nnz < 2**31 - 1 else np.int64
+    indices = np.empty(nnz, dtype=index)
+    data = np.empty(nnz, dtype=np.float64)
+    # each row: its own edges by move, then the reverses
+    at = indptr[:-1].copy()
+    for d in range(moves):
+        u = src[valid[d]]
+        v = ends[d, valid[d]]
+        to = at[u]
+        at[u] += 1
+        indices[to] = v
+        data[to] = step[d] if node_cost is None else step[d] * 0.5 * (node_cost[u] + node_cost[v])
+    del valid
+    order = np.argsort(back_row, kind="stable")
+    back_row, back_col, back_move = back_row[order], back_col[order], back_move[order]
+    first = np.cumsum(back) - back
+    at = at[back_row] + (np.arange(back_row.size) - first[back_row])
+    indices[at] = back_col
+    data[at] = step[back_move] if node_cost is None else (
+        step[back_move] * 0.5 * (node_cost[back_row] + node_cost[back_col]))
+    return sp.csr_matrix((data, indices, indptr.astype(index)), shape=(n, n))
 
 
 @dataclass(frozen=True)

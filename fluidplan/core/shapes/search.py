@@ -426,8 +426,8 @@ class ArcGraph:
         src_k = np.zeros(n_nodes, dtype=np.int64)
         src_k[arc_node] = arc_k
         del arc_node, arc_k, arc_part
-        # a position on the lattice's edge has its footprint off the map (blocked), so
-        # every node's neighbours are lattice positions; checked, not assumed
+        # a position on the lattice's edge is free only for a footprint within half a cell
+        # less the margin of its origin; then its neighbours off the lattice are none
         grid = state.reshape(height, width)
         edge = bool((grid[[0, -1], :] != -1).any() or (grid[:, [0, -1]] != -1).any())
         iy, ix = np.divmod(node_pos, width) if edge else (None, None)

@@ -191,3 +191,55 @@ def test_an_inflation_cost_keeps_the_search_off_the_walls_where_the_room_allows(
     assert b <= 1.3 * a
     # where it asks for nothing beyond the inscribed radius, there is no cost
     assert search.inflation_cost(free, 3.0, 2.0, 0.1) is None
+
+
+def test_each_arc_is_a_circular_run_of_the_free_headings_at_its_position():
+    # the packed arcs (starts counted up to a heading, the run before the first start
+    # wrapping round from the last) against the runs read off lattice_free heading by heading
+    free = random_map(3, 14)
+    free[5:9, 5:8] = True
+    for shape in (Shape("rectangle", length=4.5, width=1.5),
+                  Shape("polygon", points=[[-2, -1], [2, -1], [2, 1], [-0.5, 1], [-0.5, 0],
+                                           [-2, 0]])):
+        cs = ConfigurationSpace(free, shape)
+        arcs = ArcGraph.build(cs)
+        kk = cs.fp.K
+        seen = set()
+        for y in range(arcs.height):
+            for x in range(arcs.width):
+                ok = [cs.lattice_free(x, y, k) for k in range(kk)]
+                nodes = [arcs.arc_at(x, y, k) for k in range(kk)]
+                assert [n >= 0 for n in nodes] == ok
+                for k in range(kk):
+                    if ok[k]:
+                        # the same node as the next heading exactly when that one is free too
+                        assert (nodes[(k + 1) % kk] == nodes[k]) == ok[(k + 1) % kk]
+                        assert arcs.holds(nodes[k], k) and int(arcs.node_pos[nodes[k]]) == (
+                            y * arcs.width + x)
+                runs = {n for n in nodes if n >= 0}
+                assert not runs & seen  # no node at two positions
+                seen |= runs
+                if 0 < sum(ok) < kk:
+                    assert len(runs) == sum(ok[k] and not ok[k - 1] for k in range(kk))
+        assert seen == set(range(arcs.graph.shape[0]))
+
+
+def test_on_an_open_map_a_small_robot_may_stand_on_the_lattice_edge_and_steps_off_it_nowhere():
+    # the map's outside is blocked, but a footprint within half a cell less the margin of
+    # its origin fits at the lattice's first and last positions: no edge may wrap round a row
+    cs = ConfigurationSpace(np.ones((9, 11), bool), Shape("circle", radius=0.3))
+    arcs = ArcGraph.build(cs)
+    ys, xs = np.divmod(arcs.node_pos, arcs.width)
+    assert xs.min() == 0 and ys.min() == 0    # the edge case is here
+    g = arcs.graph.tocoo()
+    dx = np.abs(xs[g.row] - xs[g.col])
+    dy = np.abs(ys[g.row] - ys[g.col])
+    assert g.nnz > 0 and np.maximum(dx, dy).max() == 1
+    sub = cs.fp.sub
+    start = next((x, 0, k) for x in range(arcs.width) for k in range(cs.fp.K)
+                 if cs.lattice_free(x, 0, k))
+    got = complete_search(cs, start, (8, 10))
+    assert got.poses is not None
+    length = assert_lattice_path(cs, got.poses, start, (8, 10))
+    assert math.isclose(length, brute_force(cs, start, (8, 10)), abs_tol=1e-9)
+    assert sub > 1

@@ -184,7 +184,7 @@ def complete_search(cs: ConfigurationSpace, start: tuple[int, int, int],
     goals = arcs.nodes_on_cell(goal_cell)
     n = 0
     if node >= 0 and goals.size:
-        dist, pred = dijkstra(arcs.graph, directed=True, indices=node,
+        dist, pred = dijkstra(arcs.graph, directed=False, indices=node,
                               return_predecessors=True)
         n = int(np.isfinite(dist).sum())
         best = int(goals[np.argmin(dist[goals])])
@@ -431,16 +431,16 @@ class ArcGraph:
         grid = state.reshape(height, width)
         edge = bool((grid[[0, -1], :] != -1).any() or (grid[:, [0, -1]] != -1).any())
         iy, ix = np.divmod(node_pos, width) if edge else (None, None)
-        ends = np.empty((len(_TRANSLATIONS), n_nodes), dtype=index)
+        ends = np.empty((n_nodes, len(_TRANSLATIONS)), dtype=index)
         for d, (dx, dy, _) in enumerate(_TRANSLATIONS):
             q = node_pos + (dy * width + dx)
             if edge:
                 inside = (ix + dx >= 0) & (ix + dx < width) & (iy + dy >= 0) & (iy + dy < height)
-                ends[d] = np.where(inside, out.nodes_at(np.where(inside, q, 0), src_k), -1)
+                ends[:, d] = np.where(inside, out.nodes_at(np.where(inside, q, 0), src_k), -1)
             else:
-                ends[d] = out.nodes_at(q, src_k)
+                ends[:, d] = out.nodes_at(q, src_k)
         del src_k, iy, ix
-        object.__setattr__(out, "graph", _symmetric_graph(ends, node_pos, cost, w, sub))
+        object.__setattr__(out, "graph", _edge_graph(ends, node_pos, cost, w, sub))
         return out
 
     def _label(self, part: np.ndarray, k: np.ndarray) -> np.ndarray:
@@ -505,7 +505,7 @@ class ArcGraph:
                 dist = np.full(self.graph.shape[0], np.inf)
                 pred = np.full(self.graph.shape[0], -9999)
             else:
-                dist, pred, _ = dijkstra(self.graph, directed=True, indices=goals,
+                dist, pred, _ = dijkstra(self.graph, directed=False, indices=goals,
                                          return_predecessors=True, min_only=True)
             if len(self.trees) >= 4:
                 self.trees.pop(next(iter(self.trees)))
@@ -547,61 +547,34 @@ _REVERSE = [next(j for j, (ex, ey, _) in enumerate(_TRANSLATIONS) if (ex, ey) ==
             for dx, dy, _ in _TRANSLATIONS]
 
 
-def _symmetric_graph(ends: np.ndarray, node_pos: np.ndarray, cost: np.ndarray | None,
-                     w: int, sub: int) -> sp.csr_matrix:
-    """The arcs' graph from each node's edge per move (``ends[move, node]``, -1 where none),
-    both ways, each edge once, as CSR (searched as directed, with no transpose per search).
+def _edge_graph(ends: np.ndarray, node_pos: np.ndarray, cost: np.ndarray | None,
+                w: int, sub: int) -> sp.csr_matrix:
+    """The arcs' graph from each node's edge per move (``ends[node, move]``, -1 where none),
+    each edge once, in one of its two directions: search it undirected.
 
-    An edge emitted from either end is one edge: from ``u`` toward ``v`` unless ``v``
-    emitted it back.  A step costs its length times the mean ``cost`` of the cells
-    its two positions are based in.
+    An edge emitted from both ends is kept from the lower node.  A step costs its
+    length times the mean ``cost`` of the cells its two positions are based in.
     """
-    moves, n = ends.shape
-    step = np.array([s / sub for _, _, s in _TRANSLATIONS])
-    node_cost = None
+    n = ends.shape[0]
+    src = np.arange(n, dtype=ends.dtype)[:, None]
+    keep = ends >= 0
+    for d, back in enumerate(_REVERSE):
+        got = keep[:, d]
+        u, v = src[got, 0], ends[got, d]
+        twice = (ends[v, back] == u) & (v < u)
+        keep[np.flatnonzero(got)[twice], d] = False
+    row, move = np.nonzero(keep)
+    col = ends[row, move]
+    step = np.array([s / sub for _, _, s in _TRANSLATIONS])[move]
     if cost is not None:
         iy, ix = np.divmod(node_pos, w * sub)
         node_cost = cost.ravel()[(iy // sub) * w + ix // sub]
-        del iy, ix
-    valid = ends >= 0
-    src = np.arange(n, dtype=ends.dtype)
-    # the reverse of each edge its far end did not emit
-    back_row, back_col, back_move = [], [], []
-    for d in range(moves):
-        u = src[valid[d]]
-        v = ends[d, valid[d]]
-        lone = ends[_REVERSE[d], v] != u
-        back_row.append(v[lone])
-        back_col.append(u[lone])
-        back_move.append(np.full(int(lone.sum()), d, dtype=np.int8))
-    back_row, back_col = np.concatenate(back_row), np.concatenate(back_col)
-    back_move = np.concatenate(back_move)
-    forward = valid.sum(axis=0, dtype=np.int64)
-    back = np.bincount(back_row, minlength=n)
+        step *= 0.5 * (node_cost[row] + node_cost[col])
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(forward + back, out=indptr[1:])
-    nnz = int(indptr[-1])
-    index = ends.dtype if nnz < 2**31 - 1 else np.int64
-    indices = np.empty(nnz, dtype=index)
-    data = np.empty(nnz, dtype=np.float64)
-    # each row: its own edges by move, then the reverses
-    at = indptr[:-1].copy()
-    for d in range(moves):
-        u = src[valid[d]]
-        v = ends[d, valid[d]]
-        to = at[u]
-        at[u] += 1
-        indices[to] = v
-        data[to] = step[d] if node_cost is None else step[d] * 0.5 * (node_cost[u] + node_cost[v])
-    del valid
-    order = np.argsort(back_row, kind="stable")
-    back_row, back_col, back_move = back_row[order], back_col[order], back_move[order]
-    first = np.cumsum(back) - back
-    at = at[back_row] + (np.arange(back_row.size) - first[back_row])
-    indices[at] = back_col
-    data[at] = step[back_move] if node_cost is None else (
-        step[back_move] * 0.5 * (node_cost[back_row] + node_cost[back_col]))
-    return sp.csr_matrix((data, indices, indptr.astype(index)), shape=(n, n))
+    np.cumsum(keep.sum(axis=1), out=indptr[1:])
+    index = ends.dtype if indptr[-1] < 2**31 - 1 else np.int64
+    return sp.csr_matrix((step, col.astype(index, copy=False), indptr.astype(index)),
+                         shape=(n, n))
 
 
 @dataclass(frozen=True)

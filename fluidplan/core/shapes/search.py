@@ -556,22 +556,22 @@ def _edge_graph(ends: np.ndarray, node_pos: np.ndarray, cost: np.ndarray | None,
     length times the mean ``cost`` of the cells its two positions are based in.
     """
     n = ends.shape[0]
-    src = np.arange(n, dtype=ends.dtype)[:, None]
-    keep = ends >= 0
-    for d, back in enumerate(_REVERSE):
-        got = keep[:, d]
-        u, v = src[got, 0], ends[got, d]
-        twice = (ends[v, back] == u) & (v < u)
-        keep[np.flatnonzero(got)[twice], d] = False
-    row, move = np.nonzero(keep)
-    col = ends[row, move]
-    step = np.array([s / sub for _, _, s in _TRANSLATIONS])[move]
+    valid = ends >= 0
+    # the far end's edge back along the same move, and whether it is this one
+    me = np.arange(n, dtype=ends.dtype)[:, None]
+    back = ends[np.where(valid, ends, 0), _REVERSE]
+    keep = valid & ~((back == me) & (ends < me))
+    del valid, back, me
+    per_row = keep.sum(axis=1)
+    col = ends[keep]
+    step = np.broadcast_to(np.array([s / sub for _, _, s in _TRANSLATIONS]), ends.shape)[keep]
     if cost is not None:
         iy, ix = np.divmod(node_pos, w * sub)
         node_cost = cost.ravel()[(iy // sub) * w + ix // sub]
+        row = np.repeat(np.arange(n), per_row)
         step *= 0.5 * (node_cost[row] + node_cost[col])
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(keep.sum(axis=1), out=indptr[1:])
+    np.cumsum(per_row, out=indptr[1:])
     index = ends.dtype if indptr[-1] < 2**31 - 1 else np.int64
     return sp.csr_matrix((step, col.astype(index, copy=False), indptr.astype(index)),
                          shape=(n, n))

@@ -271,11 +271,11 @@ def _compute_tables(free: np.ndarray, fp: Footprint) -> CspaceTables:
             at = rows * (runs.words * 8) + (cols >> 3)
             shift = (cols & 7).astype(np.uint8)
             hits = np.zeros((k_count, band.size), dtype=np.uint8)
-            for k in range(todo):
+            for k, hit in enumerate(fp.cells_hit_all(px, py, todo)):
                 # the cells where the raster at (phase, k) meets a blocked cell: the OR,
                 # over its row runs (drow, first dcol, last dcol), of the rows drow below
                 acc = np.zeros((h, runs.words), dtype=np.uint64)
-                for dr, a, b in _intervals(fp.cells_hit(px, py, k)):
+                for dr, a, b in _intervals(hit):
                     acc |= runs.get(a, b)[pad + dr:pad + dr + h]
                 hits[k] = np.take(acc.view(np.uint8).ravel(), at) >> shift
             if symmetric:

@@ -30,8 +30,8 @@ from scipy import ndimage
 from .shape import Shape
 
 __all__ = ["Lattice", "MIN_MARGIN", "MARGIN_FRACTION", "Footprint", "polygon_at",
-           "cells_touching", "footprint_clearance", "polygon_square_distance",
-           "point_in_polygon", "inscribed_radius"]
+           "cells_touching", "cells_touching_many", "footprint_clearance",
+           "polygon_square_distance", "point_in_polygon", "inscribed_radius"]
 
 #: The smallest margin (cells) kept around a footprint.
 MIN_MARGIN = 0.2
@@ -128,6 +128,50 @@ def cells_touching(poly: np.ndarray, half: float) -> np.ndarray:
     return np.stack([rr.ravel()[hit], cc.ravel()[hit]], axis=1).astype(np.int64)
 
 
+def cells_touching_many(polys: np.ndarray, half: float) -> list[np.ndarray]:
+    """:func:`cells_touching` of each polygon of ``polys`` (``(m, vertices, 2)``), at once.
+
+    The same tests, in the same floating-point operations, over the cells of one
+    box round them all (a cell beyond a polygon's own box meets none of its tests).
+    """
+    polys = np.asarray(polys, dtype=np.float64)
+    xmin, ymin = polys.min(axis=(0, 1))
+    xmax, ymax = polys.max(axis=(0, 1))
+    cols = np.arange(math.floor(xmin - half) - 1, math.ceil(xmax + half) + 2)
+    rows = np.arange(math.floor(ymin - half) - 1, math.ceil(ymax + half) + 2)
+    cc, rr = np.meshgrid(cols, rows)
+    cx, cy = cc.ravel().astype(np.float64), rr.ravel().astype(np.float64)
+    m, n = polys.shape[:2]
+    vx, vy = polys[:, :, 0, None], polys[:, :, 1, None]        # (m, n, 1)
+    hit = ((np.abs(vx - cx) <= half) & (np.abs(vy - cy) <= half)).any(axis=1)
+    inside = np.zeros((m, cx.size), dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for i in range(n):
+            x1, y1 = polys[:, i, 0, None], polys[:, i, 1, None]
+            x2, y2 = polys[:, (i + 1) % n, 0, None], polys[:, (i + 1) % n, 1, None]
+            # a horizontal edge crosses no row (its quotient is never used)
+            crosses = (y1 > cy) != (y2 > cy)
+            xc = x1 + (cy - y1) * (x2 - x1) / (y2 - y1)
+            inside ^= crosses & (xc > cx)
+        hit |= inside
+        for i in range(n):
+            x1, y1 = polys[:, i, 0, None], polys[:, i, 1, None]
+            x2, y2 = polys[:, (i + 1) % n, 0, None], polys[:, (i + 1) % n, 1, None]
+            dx, dy = x2 - x1, y2 - y1
+            lo = np.zeros((m, cx.size))
+            hi = np.ones((m, cx.size))
+            ok = np.ones((m, cx.size), dtype=bool)
+            for p, q in ((-dx, x1 - (cx - half)), (dx, (cx + half) - x1),
+                         (-dy, y1 - (cy - half)), (dy, (cy + half) - y1)):
+                t = q / p
+                ok &= (p != 0) | (q >= 0)
+                lo = np.where(p < 0, np.maximum(lo, t), lo)
+                hi = np.where(p > 0, np.minimum(hi, t), hi)
+            hit |= ok & (lo <= hi)
+    r, c = rr.ravel(), cc.ravel()
+    return [np.stack([r[h], c[h]], axis=1).astype(np.int64) for h in hit]
+
+
 class Footprint:
     """A shape's grown footprints on its pose lattice, cached by (phase, heading)."""
 
@@ -161,6 +205,18 @@ class Footprint:
             off = cells_touching(poly, 0.5 + self.margin)
             self._cache[key] = off
         return off
+
+    def cells_hit_all(self, px: int, py: int, headings: int | None = None) -> list[np.ndarray]:
+        """:meth:`cells_hit` of the headings ``0 .. headings - 1`` (all if None) at a phase."""
+        ks = range(self.K if headings is None else headings)
+        todo = [k for k in ks if (px, py, k) not in self._cache]
+        if todo:
+            polys = [polygon_at(self.outline, px / self.sub, py / self.sub, self.theta(k))
+                     for k in todo]
+            for k, off in zip(todo, cells_touching_many(np.stack(polys), 0.5 + self.margin),
+                              strict=True):
+                self._cache[(px, py, k)] = off
+        return [self._cache[(px, py, k)] for k in ks]
 
     def offsets_at(self, x: float, y: float, theta_deg: float) -> tuple[np.ndarray, int, int]:
         """Cells hit at an arbitrary pose (not cached); returns offsets and the base cell."""

@@ -12,6 +12,8 @@ from fluidplan.core.shapes.footprint import (
     MIN_MARGIN,
     Footprint,
     Lattice,
+    cells_touching,
+    cells_touching_many,
     footprint_clearance,
     inscribed_radius,
     polygon_at,
@@ -128,3 +130,24 @@ def test_lattice_motions_are_covered_by_the_margin():
         half_rotation = 2 * r * np.sin(np.pi / (2 * lat.headings))
         assert half_translation <= lat.margin + 1e-12 and half_rotation <= lat.margin + 1e-12
         assert lat.margin >= MIN_MARGIN and lat.headings % 8 == 0
+
+
+def test_the_rasters_of_many_poses_at_once_are_each_pose_s_own():
+    # axis-aligned edges (no clip along one axis), a concave outline, a near-circle, and a
+    # spread of offsets and headings in one batch, against cells_touching pose by pose
+    rng = np.random.default_rng(5)
+    for shape in (Shape("rectangle", length=3.0, width=1.2),
+                  Shape("polygon", points=[[-2, -1], [2, -1], [2, 1], [-0.5, 1], [-0.5, 0],
+                                           [-2, 0]]),
+                  Shape("circle", radius=1.7)):
+        outline = shape.outline()
+        poses = [(0.0, 0.0, 0.0), (0.25, 0.5, 90.0), (0.75, 0.25, 45.0)] + [
+            (float(x), float(y), float(t)) for x, y, t in
+            zip(rng.uniform(-1, 1, 20), rng.uniform(-1, 1, 20), rng.uniform(0, 360, 20),
+                strict=True)]
+        polys = np.stack([polygon_at(outline, x, y, t) for x, y, t in poses])
+        for half in (0.5, 0.7):
+            got = cells_touching_many(polys, half)
+            assert len(got) == len(poses)
+            for poly, cells in zip(polys, got, strict=True):
+                assert np.array_equal(cells, cells_touching(poly, half))

@@ -561,7 +561,7 @@ class Planner:
             return why + f" nor at any lattice position of the goal cell ({fp.K} headings)"
         from scipy.sparse.csgraph import dijkstra
 
-        dist, pred = dijkstra(whole.graph, directed=True, indices=node,
+        dist, pred = dijkstra(whole.graph, directed=False, indices=node,
                               return_predecessors=True)
         best = min(targets, key=lambda n: dist[n])
         if not np.isfinite(dist[best]):

@@ -16,6 +16,7 @@ help:
 	@echo "make lint     ruff over the package and tests"
 	@echo "make bench    benchmarks against peers (pyamg, scipy, scikit-fmm); writes BENCHMARKS.md"
 	@echo "make figures  regenerate the seed-style figures into docs/figures/"
+	@echo "make gif      redraw the README animations docs/demo.gif and docs/ros.gif"
 	@echo "make test-all the suite including slow tests (large maps, long fuzz runs)"
 
 $(PY):
@@ -42,11 +43,15 @@ demo: $(VENV)/.installed
 	$(BIN)/fluidplan run configs/demo.yaml -o $(DEMO_OUT)
 	@echo "demo outputs in $(DEMO_OUT)/: potential.npz paths.csv summary.csv overlay.png"
 
-# docs/demo.gif, the README's animation: every robot of the demo moving by paths.csv's time
+# docs/demo.gif and docs/ros.gif, the README's animations: every robot of the demo and of
+# the ROS scenario moving by paths.csv's time
 .PHONY: gif
 gif: demo
 	$(BIN)/fluidplan render $(DEMO_OUT)/potential.npz --paths $(DEMO_OUT)/paths.csv \
 	    -s configs/demo.yaml -o docs/demo.gif
+	$(BIN)/fluidplan run configs/ros.yaml -o out/ros -q
+	$(BIN)/fluidplan render out/ros/potential.npz --paths out/ros/paths.csv \
+	    -s configs/ros.yaml -o docs/ros.gif
 
 bench: $(VENV)/.installed-bench
 	$(BIN)/fluidplan bench all --markdown BENCHMARKS.md

@@ -17,6 +17,7 @@ from scipy import ndimage
 
 from ..errors import InputError
 from .clearance import ClearanceMap
+from .collision import EPS
 from .grid import cells_of, wrap_degrees
 from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
@@ -258,7 +259,10 @@ class Planner:
                     ys[j] = np.concatenate([[rb.y], ys[j]])
         if opts.tighten:
             sel = [j for j in range(len(robots)) if ok[j]]
-            keep = Keep(self.clearance_map, radius, radius + opts.clearance)
+            # a disc's route is on the half-cell lattice, written as it is: it may keep the
+            # radius closed through a passage exactly twice as wide (see Keep)
+            keep = Keep(self.clearance_map, radius, radius + opts.clearance,
+                        exact=method == "shortest" and radius > 0)
             px, py = [xs[j] for j in sel], [ys[j] for j in sel]
             if method == "shortest":          # the route was costed for centred vertices
                 px, py = centre(keep, px, py)
@@ -282,7 +286,7 @@ class Planner:
                                      f"{xs[j].size} poses", xs[j], ys[j])
                 continue
             if opts.tighten and opts.spacing:
-                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
+                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing, keep)
             done.append(j)
         done = self._as_written(robots, xs, ys, done, out)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
@@ -297,7 +301,8 @@ class Planner:
         rounded (:func:`quantise_paths`); one no repair saves is ``stuck`` in ``out``, not
         written.  The map's own walls, not the potential's: a disc's potential lives on its
         configuration space, whose cells a path keeping the radius exactly may cross (the
-        radius itself is kept through rounding by the tightening margin)."""
+        radius itself is kept through rounding by the tightening margin, and on a tight
+        segment, see :class:`~.tracing.Keep`, by its ends being written as they are)."""
         qx, qy, good = quantise_paths(self.clearance_map.obstacles, [xs[j] for j in done],
                                       [ys[j] for j in done])
         kept = []
@@ -339,6 +344,10 @@ class Planner:
         th = np.zeros(x.size)
         th[1:] = seg
         clearance = self.clearance_map.polyline_clearance(x, y, bounds) - radius
+        if radius > 0:
+            # a disc through a passage exactly twice its radius wide touches both walls: it
+            # keeps the radius to the float tolerance EPS, reported as 0, not -1e-16
+            clearance[(clearance < 0) & (clearance >= -EPS)] = 0.0
         out = []
         method = self.options.method
         for j, rb in enumerate(rbs):

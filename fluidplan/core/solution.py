@@ -73,9 +73,13 @@ class Solution:
         return self.shapes.get(shape.key)
 
 
-#: How much more than the radius a gate point keeps (cells): the tightening's margin, so that
-#: a path through it survives paths.csv's rounding (:data:`.tracing.tighten.MARGIN`).
-GATE_MARGIN = 2e-3
+#: How far below the radius a gate point's exact clearance may be (cells): the float
+#: tolerance of the clearance queries (:data:`.collision.EPS`), no more.  A gate keeps the
+#: radius *closed*: the disc passes a passage exactly twice its radius wide, touching both
+#: walls, as the reference optimum of the length bench does; the path through it is written
+#: exactly (gates are on the half-cell lattice, which paths.csv's decimals hold), see
+#: :class:`.tracing.DiscRoute`.
+GATE_TOLERANCE = 1e-9
 
 
 def disc_space(lattice: np.ndarray, radius: float) -> np.ndarray:
@@ -83,22 +87,22 @@ def disc_space(lattice: np.ndarray, radius: float) -> np.ndarray:
     lattice (:func:`~.clearance.lattice_field`).
 
     A cell is in when its centre keeps more than the radius (touching a wall counts as
-    meeting it, as for every pose), or when a point of its boundary on the lattice (a
-    corner or an edge midpoint) keeps more than the radius plus :data:`GATE_MARGIN`.  The
-    second kind are *gates*: a passage the exact disc passes with less than a cell to
-    spare may hold no cell centre that keeps the radius on its way through, but its
-    narrowest point, the midpoint of the two nearest points of the walls on either side
-    (corners or feet of perpendiculars, on the lattice), is a lattice point.  Without
-    gates such a passage is closed to the disc's potential, and the disc goes the long
-    way round or is told the goal is unreachable.
+    meeting it, as for every start and goal pose), or when a point of its boundary on the
+    lattice (a corner or an edge midpoint) keeps at least the radius (to
+    :data:`GATE_TOLERANCE`).  The second kind are *gates*: a passage the exact disc passes
+    with less than a cell to spare may hold no cell centre that keeps the radius on its way
+    through, but its narrowest point, the midpoint of the two nearest points of the walls on
+    either side (corners or feet of perpendiculars, on the lattice), is a lattice point.
+    Without gates such a passage is closed to the disc's potential, and the disc goes the
+    long way round or is told the goal is unreachable.
     """
     h, w = (lattice.shape[0] - 1) // 2, (lattice.shape[1] - 1) // 2
     out = centre_space(lattice, radius)
-    need = radius + GATE_MARGIN
+    need = radius - GATE_TOLERANCE
     for di in range(3):
         for dj in range(3):
             if (di, dj) != (1, 1):
-                out |= lattice[di:di + 2 * h:2, dj:dj + 2 * w:2] > need
+                out |= lattice[di:di + 2 * h:2, dj:dj + 2 * w:2] >= need
     return out
 
 

@@ -21,6 +21,9 @@ from tests.helpers import check_path, path_clearance, path_length
 
 # a path is written with col/row to 3 decimals: what it keeps holds to that
 WRITTEN = 1e-3
+# a disc keeps its radius closed (it may touch both walls of a passage exactly twice as
+# wide), to the float tolerance of the clearance queries
+TOUCH = 1e-9
 
 
 def _room_with_pillar():
@@ -162,7 +165,7 @@ def test_every_reached_path_keeps_the_radius_as_written(seed, family, radius, cl
         xs, ys = np.round(p.x, 3), np.round(p.y, 3)      # as paths.csv writes them
         assert check_path(free, xs, ys) == []
         exact = path_clearance(free, xs, ys)
-        assert exact > radius or radius == 0.0
+        assert exact >= radius - TOUCH if radius else exact > 0.0
         assert p.min_clearance == pytest.approx(path_clearance(free, p.x, p.y) - radius,
                                                 abs=1e-6)
 
@@ -202,7 +205,10 @@ def test_a_disc_passes_a_door_with_less_than_a_cell_to_spare():
 def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
     # the door above at corner offsets (2, 3 + shift): a disc whose diameter is the door's
     # width less ``width`` (0.05 to 0.95 cells to spare) reaches the goal below, keeping
-    # its radius as written; a disc as wide as the door does not
+    # its radius as written; a disc wider than the door by 2e-6 does not.  A disc exactly as
+    # wide touches both corners: it passes only crossing the door exactly perpendicular to
+    # it, which the route does along its lattice's 16 directions: at offsets (2, 4), whose
+    # perpendicular (2, -1) is a knight's move; the others may say it is unreachable.
     free = np.ones((50, 60), bool)
     free[18:20, 0:30] = False
     free[23 + shift:25 + shift, 32:60] = False
@@ -217,7 +223,14 @@ def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
     assert path_clearance(free, xs, ys) > radius
     (q,) = plan(solved_on(free, goal, robot_radius=0.5 * door), robots_at([start]),
                 planner=PlannerOptions(clearance=0.0))
-    assert q.status is Status.UNREACHABLE
+    if shift == 1 or q.status is Status.REACHED:
+        assert q.status is Status.REACHED, q.reason
+        assert path_clearance(free, np.round(q.x, 3), np.round(q.y, 3)) >= 0.5 * door - TOUCH
+    else:
+        assert q.status is Status.UNREACHABLE
+    (u,) = plan(solved_on(free, goal, robot_radius=0.5 * door + 1e-6), robots_at([start]),
+                planner=PlannerOptions(clearance=0.0))
+    assert u.status is Status.UNREACHABLE
 
 
 @pytest.mark.parametrize("method", ["sfm", "fdc", "descent", "streamline"])
@@ -236,3 +249,94 @@ def test_the_descents_from_centre_to_centre_keep_to_centres_that_keep_the_radius
     (far,) = plan(sol, robots_at([(38.0, 16.0)]),
                   planner=PlannerOptions(method=method, clearance=0.0))
     assert far.status is Status.UNREACHABLE         # the far side: only through the door
+
+
+def _slot(gap: int, lo: int = 9, side: int = 21, thick: int = 1):
+    """A ``side`` square room cut in two by a wall ``thick`` cells thick across row 10 on,
+    with a slot ``gap`` cells wide (columns ``lo`` to ``lo + gap - 1``) through it."""
+    free = np.ones((side, side), bool)
+    free[10:10 + thick, :] = False
+    free[10:10 + thick, lo:lo + gap] = True
+    return free
+
+
+def _written(p):
+    """The path's col, row as paths.csv writes them, read back."""
+    from fluidplan.core.grid import Frame, OccupancyGrid
+    from fluidplan.io.paths_csv import paths_csv_bytes
+
+    frame = Frame.for_grid(OccupancyGrid.from_free(np.ones((2, 2), bool)))
+    lines = paths_csv_bytes([p], frame).decode().splitlines()
+    head = lines[0].split(",")
+    rows = [dict(zip(head, line.split(","), strict=True)) for line in lines[1:]]
+    return (np.array([float(r["col"]) for r in rows]), np.array([float(r["row"]) for r in rows]))
+
+
+def test_a_disc_passes_a_slot_exactly_twice_its_radius_wide_on_the_straight_line():
+    # a slot 3 cells wide (x in [8.5, 11.5]) through a wall 2 thick, a disc of radius 1.5:
+    # it touches both sides of the slot all through it.  Start and goal are on the slot's
+    # middle line x = 10, so the optimum is the straight segment, 16 cells long.
+    free = _slot(3, lo=9, thick=2)
+    radius = 1.5
+    sol = solved_on(free, (18, 10), robot_radius=radius)
+    (p,) = plan(sol, robots_at([(10.0, 2.0)]), planner=PlannerOptions(clearance=0.0))
+    assert p.status is Status.REACHED, p.reason
+    xs, ys = _written(p)
+    assert check_path(free, xs, ys) == []
+    assert np.all(xs == 10.0)                               # on the middle line
+    assert path_clearance(free, xs, ys) >= radius - TOUCH   # it touches, never enters
+    assert path_length(xs, ys) == pytest.approx(16.0, abs=1e-9)
+    assert p.min_clearance == pytest.approx(0.0, abs=TOUCH)
+    # a disc wider than the slot by a hair is told there is no way
+    (q,) = plan(solved_on(free, (18, 10), robot_radius=radius + 1e-6),
+                robots_at([(10.0, 2.0)]), planner=PlannerOptions(clearance=0.0))
+    assert q.status is Status.UNREACHABLE
+
+
+def test_a_disc_through_a_gap_exactly_its_width_off_its_line_is_near_the_optimum():
+    # the 2-wide slot (x in [8.5, 10.5]) of a 1-thick wall, a disc of radius 1: the path must
+    # run along x = 9.5, between cell centres, through the slot, and wrap the slot's
+    # corners elsewhere.  Against the exact optimum at that clearance (the visibility
+    # oracle of the bench, its lower bound: it shares no code with the planner).
+    from fluidplan.bench.oracles.visibility import VisibilityOracle
+
+    free = _slot(2, lo=9)
+    radius = 1.0
+    oracle = VisibilityOracle(free, radius, arc_segments=24)
+    sol = solved_on(free, (18, 9), robot_radius=radius)
+    starts = [(9.5, 2.0), (3.0, 3.0), (17.0, 2.0), (1.5, 8.0)]
+    for start, p in zip(starts, plan(sol, robots_at(starts),
+                                     planner=PlannerOptions(clearance=0.0)), strict=True):
+        assert p.status is Status.REACHED, p.reason
+        xs, ys = _written(p)
+        assert check_path(free, xs, ys) == []
+        assert path_clearance(free, xs, ys) >= radius - TOUCH
+        best = oracle.query(start, (9.0, 18.0))
+        assert best.reachable
+        assert best.lower - 1e-9 <= path_length(xs, ys) <= 1.003 * best.lower
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(gap=st.integers(1, 6), lo=st.integers(2, 12), thick=st.integers(1, 3),
+       spare=st.sampled_from([0.0, 0.0, 1e-3, 0.05, 0.3, -1e-6, -0.01]),
+       sx=st.integers(1, 19), gx=st.integers(1, 19))
+def test_a_disc_passes_a_slot_as_wide_as_it_or_wider_and_no_narrower(gap, lo, thick, spare,
+                                                                       sx, gx):
+    # a slot ``gap`` wide and a disc of radius (gap - spare) / 2: it passes (keeping its
+    # radius as written, by a brute-force distance) exactly when spare >= 0
+    free = _slot(gap, lo=lo, thick=thick)
+    radius = 0.5 * (gap - spare)
+    start, goal = (float(sx), 4.0), (gx, 17)
+    fits = path_clearance(free, [sx], [4.0]) > radius and \
+        path_clearance(free, [gx], [17.0]) > radius
+    if not fits:
+        return
+    sol = solved_on(free, (goal[1], goal[0]), robot_radius=radius)
+    (p,) = plan(sol, robots_at([start]), planner=PlannerOptions(clearance=0.0))
+    if spare < 0:
+        assert p.status is Status.UNREACHABLE
+        return
+    assert p.status is Status.REACHED, p.reason
+    xs, ys = _written(p)
+    assert check_path(free, xs, ys) == []
+    assert path_clearance(free, xs, ys) >= radius - TOUCH

@@ -29,7 +29,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+from ..collision import EPS
 from ..indexing import index_dtype
+from ..path import POSE_DECIMALS
 from .field import MOVES, STEP_LEN
 from .tighten import MARGIN
 
@@ -198,13 +200,20 @@ class DiscRoute:
     a passage is a point of the half-cell lattice (the midpoint of two nearest wall points,
     which are square corners or feet on square sides, see :func:`..solution.disc_space`),
     so the graph also holds every lattice point -- a square corner or an edge midpoint --
-    that keeps more than ``radius + margin`` and lies on a cell whose centre does not:
-    the gate points, along the border of the disc's space.  They are joined to each other
-    and to the centres by the 8 neighbour and 8 knight's moves of the half-cell lattice;
-    every move that touches a gate point is kept only where its segment keeps more than
-    ``radius + margin`` all along (the Lipschitz bound, else the exact segment test), as
-    :func:`disc_moves` does for the moves between centres.  A route is then a polyline
-    that keeps the radius as it is, and the tightening that follows keeps it too.
+    that keeps the radius and lies on a cell whose centre does not: the gate points, along
+    the border of the disc's space.  They are joined to each other and to the centres by
+    the 8 neighbour and 8 knight's moves of the half-cell lattice; every move that touches
+    a gate point is kept only where its segment keeps the radius all along (the Lipschitz
+    bound, else the exact segment test), as :func:`disc_moves` does for the moves between
+    centres.  A route is then a polyline that keeps the radius as it is, and the tightening
+    that follows keeps it too.
+
+    The radius is kept *closed* here (clearance >= ``radius``, to the float tolerance
+    :data:`~..collision.EPS`): a disc passes a passage exactly twice its radius wide,
+    touching both walls, as the exact optimum does.  That is sound as written because every
+    node is a point of the half-cell lattice, which paths.csv's decimals hold exactly: the
+    rounding that the tightening's :data:`~.tighten.MARGIN` is for does not move them.  Only
+    a start off paths.csv's lattice is held to ``radius + margin`` on its first segment.
 
     ``solved`` marks the cells of the disc's potential (a centre node must be one of them
     and keep the radius); ``cost`` is the cost per unit length of every cell centre
@@ -217,15 +226,18 @@ class DiscRoute:
         h, w = solved.shape
         self.shape = (h, w)
         self.cmap = cmap
-        self.need = need = float(radius) + margin
+        # the lattice nodes are written as they are: their moves keep the radius closed (see
+        # the class notes); a start that paths.csv rounds keeps the margin as well
+        self.need = need = float(radius)
+        self.need_start = float(radius) + margin
         self.prefer = float(prefer)
         d = cmap.field
         centres = solved & (d > radius)
         cost = route_costs(d, radius, prefer, weight)
-        cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, margin))
+        cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, 0.0))
         m = cells.size
         # the gate points: lattice points (i, j) of the (2h + 1) x (2w + 1) lattice, not
-        # centres, on a cell whose centre is not a node, keeping more than ``need``; the
+        # centres, on a cell whose centre is not a node, keeping at least ``need``; the
         # float32 lattice of the clearance map picks the candidates, the exact query decides
         lat = cmap.lattice()
         # cell (r, c) is (2r + 2, 2c + 2) here; lattice point (i, j) is (i + 1, j + 1), and the
@@ -236,11 +248,12 @@ class DiscRoute:
         for di in range(3):
             for dj in range(3):
                 near |= outside[di:di + 2 * h + 1, dj:dj + 2 * w + 1]
-        # the float32 lattice is within 1e-6 (relative) of the exact clearance: a point kept
-        # keeps more than ``need`` for sure, and its clearance is taken that much lower
+        # the float32 lattice is within 1e-6 (relative) of the exact clearance: a point above
+        # ``need + tol`` keeps it for sure (its clearance is taken that much lower), one
+        # within ``tol`` of it is decided by the exact point query below
         tol = 2e-6 * (need + 1.0)
-        cand = (lat > need + tol) & near
-        cand[1::2, 1::2] = False
+        cand = (lat >= need - tol) & near
+        cand[1::2, 1::2] &= ~centres     # a centre that is no node may be a gate (at d = R)
         # only the points on a ridge of the clearance: one with a neighbour that keeps more by
         # the full distance between them (along a straight wall) lies on a slope, and a way
         # through it is as good one step higher
@@ -251,6 +264,11 @@ class DiscRoute:
         gi, gj = np.nonzero(cand)
         gx, gy = 0.5 * gj - 0.5, 0.5 * gi - 0.5
         gd = lat[gi, gj].astype(np.float64) - tol
+        close = np.flatnonzero(gd < need + tol)
+        if close.size:
+            gd[close] = cmap.points(gx[close], gy[close])
+            ok = gd >= need - EPS
+            gi, gj, gx, gy, gd = gi[ok], gj[ok], gx[ok], gy[ok], gd[ok]
         k = gi.size
         self.gates = k
         # every node on the lattice: centres 0..m-1 as numbered by _cell_graph, gates after
@@ -312,16 +330,24 @@ class DiscRoute:
     def walk(self, sx, sy) -> tuple[list[np.ndarray], list[np.ndarray], list[bool]]:
         """The route of each start ``(sx, sy)`` (grid frame, its disc keeping the radius):
         its vertices from the start to a sink, and whether it reaches one.  A start goes to
-        its cell's centre where that is a node on a route, else to the node on its cell's
-        border (a gate point) whose segment from it keeps the radius and whose route is
-        cheapest."""
+        its cell's centre where that is a node on a route and the segment to it keeps the
+        radius, else to the node on its cell's border (a gate point) whose segment from it
+        keeps the radius and whose route is cheapest.  A start that paths.csv rounds (off its
+        lattice) keeps ``radius + margin`` on that segment."""
         h, w = self.shape
         sx = np.asarray(sx, dtype=np.float64)
         sy = np.asarray(sy, dtype=np.float64)
+        exact = (np.round(sx, POSE_DECIMALS) == sx) & (np.round(sy, POSE_DECIMALS) == sy)
+        need = np.where(exact, self.need, self.need_start)
         r = np.clip(np.floor(sy + 0.5).astype(np.int64), 0, h - 1)
         c = np.clip(np.floor(sx + 0.5).astype(np.int64), 0, w - 1)
         first = self.gid[2 * r + 1, 2 * c + 1]
         first = np.where((first >= 0) & np.isfinite(self.dist[np.maximum(first, 0)]), first, -1)
+        at = np.flatnonzero(first >= 0)
+        if at.size:
+            q = first[at]
+            seen = self.cmap.segments_clear(sx[at], sy[at], self.x[q], self.y[q], need[at])
+            first[at[~seen]] = -1
         for j in np.flatnonzero(first < 0):
             best = np.inf
             for di in (-1, 0, 1):
@@ -330,7 +356,7 @@ class DiscRoute:
                     if q < 0 or not np.isfinite(self.dist[q]):
                         continue
                     if not self.cmap.segments_clear(sx[j], sy[j], self.x[q], self.y[q],
-                                                    self.need)[0]:
+                                                    need[j])[0]:
                         continue
                     score = self.dist[q] + np.hypot(sx[j] - self.x[q], sy[j] - self.y[q])
                     if score < best:

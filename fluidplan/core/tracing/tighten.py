@@ -8,7 +8,9 @@ line between their neighbours, the way a string pulled taut wraps round the
 corners.  Every kept segment is a valid straight motion
 (:func:`fluidplan.core.collision.segments_valid`, and
 :meth:`~fluidplan.core.clearance.ClearanceMap.segments_clear`), so the path
-stays valid.
+stays valid.  What a segment keeps carries :data:`MARGIN` for the rounding of
+paths.csv, except a *tight* one of a disc's lattice route, which keeps the
+radius closed with both ends written as they are (:class:`Keep`).
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 from ..clearance import ClearanceMap
 from ..collision import BlockedFeatures, segments_valid
 from ..grid import wrap_degrees
+from ..path import POSE_DECIMALS
 
 __all__ = ["Keep", "tighten", "centre", "resample", "resample_poses"]
 
@@ -32,11 +35,39 @@ class Keep:
     :func:`~fluidplan.core.collision.segments_valid`: no touching), and at least
     ``min(prefer, what the traced path had there)``: tightening never brings a
     path nearer a wall than its route kept, up to the preferred clearance.
+
+    "More than" is ``floor + MARGIN``, so that the path keeps the floor once paths.csv has
+    rounded its vertices.  With ``exact`` (a disc's route over the half-cell lattice, whose
+    points paths.csv writes as they are), a segment of the traced path that keeps the
+    floor but not ``floor + MARGIN`` -- through a passage exactly twice the radius wide --
+    and whose two ends are on paths.csv's lattice is *tight*: it keeps the floor itself
+    (closed, to :data:`~fluidplan.core.collision.EPS`), and every segment made from it
+    keeps its ends on that lattice (a vertex of a tight segment moves only to rounded
+    points; a joined segment with an end off it goes back to ``floor + MARGIN``; a tight
+    corner is not rounded).  What such a path keeps as written is then what was checked.
     """
 
     cmap: ClearanceMap
     floor: float = 0.0
     prefer: float = 0.0
+    exact: bool = False
+
+    @property
+    def loose(self) -> float:
+        """What a segment keeps when it is not tight: ``floor + MARGIN``."""
+        return self.floor + MARGIN
+
+
+def _written(p: np.ndarray) -> np.ndarray:
+    """Which points ``(n, 2)`` paths.csv writes as they are (on its decimals' lattice)."""
+    return (np.round(p, POSE_DECIMALS) == p).all(axis=1)
+
+
+def _tight(keep: Keep | None, need: np.ndarray) -> np.ndarray:
+    """Which needs are tight (below ``floor + MARGIN``: only with ``keep.exact``)."""
+    if keep is None or not keep.exact:
+        return np.zeros(need.shape, dtype=bool)
+    return need < keep.loose
 
 
 def _needs(keep: Keep | None, cat: np.ndarray, last: np.ndarray) -> np.ndarray:
@@ -45,11 +76,17 @@ def _needs(keep: Keep | None, cat: np.ndarray, last: np.ndarray) -> np.ndarray:
     if keep is None:
         return need
     seg = np.flatnonzero(~last)
-    need[seg] = keep.floor + MARGIN
-    if keep.prefer > 0:
+    need[seg] = keep.loose
+    exact = keep.exact and keep.floor > 0
+    if keep.prefer > 0 or exact:
         a, b = cat[seg], cat[seg + 1]
-        had = keep.cmap.segment_clearance(a[:, 0], a[:, 1], b[:, 0], b[:, 1], cap=keep.prefer)
-        need[seg] = np.maximum(np.minimum(had, keep.prefer), need[seg])
+        cap = max(keep.prefer, keep.loose) if exact else keep.prefer
+        had = keep.cmap.segment_clearance(a[:, 0], a[:, 1], b[:, 0], b[:, 1], cap=cap)
+        if keep.prefer > 0:
+            need[seg] = np.maximum(np.minimum(had, keep.prefer), need[seg])
+        if exact:
+            tight = (had < keep.loose) & _written(a) & _written(b)
+            need[seg[tight]] = keep.floor
     return need
 
 
@@ -185,6 +222,9 @@ def _remove(obstacles, keep, cat, pid, need):
         removed = 0
         if cand.size:
             joined = np.minimum(need[cand - 1], need[cand])
+            off = _tight(keep, joined) & ~(_written(cat[cand - 1]) & _written(cat[cand + 1]))
+            if off.any():                         # a tight segment keeps its ends written
+                joined[off] = keep.loose
             ok = _valid(obstacles, keep, cat[cand - 1], cat[cand + 1], joined)
             stale[cand[~ok]] = True
             removed = int(ok.sum())
@@ -210,11 +250,17 @@ def _relax(obstacles, keep, cat, pid, need):
     """Move each interior vertex toward the chord of its neighbours, as far as both of its
     segments stay valid (the largest fraction found by bisection), alternate vertices at a
     time, until nothing moves.  A vertex is tried again only while it or a neighbour moved
-    in the pass before (its own path alone decides: a batch gives what one by one gives)."""
+    in the pass before (its own path alone decides: a batch gives what one by one gives).
+    A vertex of a tight segment (:class:`Keep`) moves only to points paths.csv writes as
+    they are."""
     cat = cat.copy()
     first, last, local = _ends(pid)
     inner = ~first & ~last
     live = inner.copy()
+    tight = _tight(keep, need) & ~last         # a path's last vertex has no segment
+    pinned = np.zeros(cat.shape[0], dtype=bool)
+    pinned[1:] = tight[:-1]
+    pinned |= tight
     for _ in range(_RELAX_PASSES):
         moved = np.zeros(cat.shape[0])
         for parity in (0, 1):
@@ -230,21 +276,32 @@ def _relax(obstacles, keep, cat, pid, need):
             target = a + t[:, None] * ab
             lo = np.zeros(v.size)                 # a fraction known to be valid
             hi = np.ones(v.size)                  # the fraction to try
+            pin = pinned[v]
             for _k in range(_RELAX_BISECTIONS):
-                q = p + hi[:, None] * (target - p)
+                q = _moved(p, hi, target, pin)
                 ok = _both_valid(obstacles, keep, a, q, b, need[v - 1], need[v])
                 lo = np.where(ok, hi, lo)
                 if ok.all():
                     break
                 hi = np.where(ok, hi, 0.5 * (lo + hi))
-            move = lo[:, None] * (target - p)
-            cat[v] = p + move
+            q = _moved(p, lo, target, pin)
+            move = q - p
+            cat[v] = q
             moved[v] = np.maximum(moved[v], np.abs(move).max(axis=1))
         went = moved >= 1e-3
         live = inner & (went | np.r_[False, went[:-1]] | np.r_[went[1:], False])
         if not live.any():
             break
     return cat
+
+
+def _moved(p, frac, target, pin):
+    """``p`` moved by ``frac`` toward ``target``, rounded to paths.csv's lattice where
+    ``pin`` (a vertex of a tight segment; ``frac = 0`` leaves it where it is)."""
+    q = p + frac[:, None] * (target - p)
+    if pin.any():
+        q[pin] = np.round(q[pin], POSE_DECIMALS)
+    return q
 
 
 #: Corner rounding: rounds of chamfering, bisections of each chamfer, and the least clearance
@@ -268,6 +325,8 @@ def _round_corners(obstacles, keep, cat, pid, need):
     clearance of the two.  Three rounds leave about 0.02 c of that loss at a
     90 degree turn.  Only turns of more than 3 degrees are cut.  The new vertices
     lie on valid segments and each chamfer is tested exactly: the path stays valid.
+    At a corner of a tight segment (:class:`Keep`) the new vertices are rounded to
+    paths.csv's lattice and the three segments they make are tested instead.
     """
     for _ in range(_ROUND_ROUNDS):
         first, last, _local = _ends(pid)
@@ -285,11 +344,14 @@ def _round_corners(obstacles, keep, cat, pid, need):
             break
         ua = ua[v_ok] / la[v_ok, None]
         ub = ub[v_ok] / lb[v_ok, None]
+        # a corner of a tight segment: its chamfer's ends are rounded to paths.csv's lattice,
+        # so they leave the two segments by a little, which are checked again as well
+        pin = _tight(keep, need[v - 1]) | _tight(keep, need[v])
+        ends = (cat[v - 1], cat[v + 1], need[v - 1], need[v])
         smax = 0.5 * np.minimum(la[v_ok], lb[v_ok])
         lo, hi = np.zeros(v.size), smax.copy()
         for _k in range(_ROUND_BISECTIONS):
-            q1, q2 = p + hi[:, None] * ua, p + hi[:, None] * ub
-            ok = _valid(obstacles, keep, q1, q2, want)
+            _q1, _q2, ok = _chamfer(obstacles, keep, p, ua, ub, hi, want, pin, ends)
             lo = np.where(ok, hi, lo)
             if ok.all():
                 break
@@ -297,8 +359,11 @@ def _round_corners(obstacles, keep, cat, pid, need):
         cut = lo > 1e-3
         if not cut.any():
             break
-        v, want, p, s_ = v[cut], want[cut], p[cut], lo[cut]
-        q1, q2 = p + s_[:, None] * ua[cut], p + s_[:, None] * ub[cut]
+        q1, q2, ok = _chamfer(obstacles, keep, p, ua, ub, lo, want, pin, ends)
+        cut &= ok
+        if not cut.any():
+            break
+        v, want, q1, q2 = v[cut], want[cut], q1[cut], q2[cut]
         # every cut vertex becomes two: q1 (segment to q2 keeps ``want``), then q2
         reps = np.ones(cat.shape[0], dtype=np.int64)
         reps[v] = 2
@@ -314,6 +379,26 @@ def _round_corners(obstacles, keep, cat, pid, need):
     return cat, pid, need
 
 
+def _chamfer(obstacles, keep, p, ua, ub, s, want, pin, ends):
+    """The chamfers ``p + s ua``, ``p + s ub`` of corners ``p``, and whether each is valid
+    (keeps ``want``).  Those of a tight segment's corner (``pin``) are rounded to paths.csv's
+    lattice, so they leave the corner's segments by a little: their segments from the
+    previous vertex and to the next (``ends``: those vertices and what the segments keep)
+    are checked again as well."""
+    q1, q2 = p + s[:, None] * ua, p + s[:, None] * ub
+    ok = _valid(obstacles, keep, q1, q2, want)
+    if pin.any():
+        a, b, need_a, need_b = ends
+        q1[pin] = np.round(q1[pin], POSE_DECIMALS)
+        q2[pin] = np.round(q2[pin], POSE_DECIMALS)
+        k = np.flatnonzero(pin)
+        ok[k] = _valid(obstacles, keep, np.concatenate([q1[k], a[k], q2[k]]),
+                       np.concatenate([q2[k], q1[k], b[k]]),
+                       np.concatenate([want[k], need_a[k], need_b[k]])
+                       ).reshape(3, -1).all(axis=0)
+    return q1, q2, ok
+
+
 #: Snapping: how far from a vertex (beyond its segments' clearance) corners are looked for,
 #: how many, and the offsets (in units of that clearance) tried out from a corner along its
 #: outward diagonal: on it at 90 degree turns, a little farther at sharper ones.
@@ -326,9 +411,11 @@ def _snap(obstacles, keep, cat, v, need) -> np.ndarray:
     """Move vertices ``v`` onto a nearby convex corner of the walls (offset outward by their
     segments' clearance) where that is valid and shortens the path: the taut path bends
     only at corners, and moving toward the chord alone can jam between two of them.
+    A vertex of a tight segment goes only to rounded points (see :class:`Keep`).
     Returns how far each vertex moved (the larger coordinate change)."""
     a, p, b = cat[v - 1], cat[v], cat[v + 1]
     clear = np.maximum(need[v - 1], need[v])
+    pin = _tight(keep, need[v - 1]) | _tight(keep, need[v])
     cx, cy, ox, oy = keep.cmap.convex_corners(p[:, 0], p[:, 1], _SNAP_REACH + clear.max(),
                                               _SNAP_CORNERS)
     here = np.hypot(*(p - a).T) + np.hypot(*(b - p).T)
@@ -338,6 +425,8 @@ def _snap(obstacles, keep, cat, v, need) -> np.ndarray:
         for f in _SNAP_OFFSETS:
             off = f * clear                          # at least MARGIN: never on the corner
             q = np.stack([cx[:, j] + off * ox[:, j], cy[:, j] + off * oy[:, j]], axis=1)
+            if pin.any():
+                q[pin] = np.round(q[pin], POSE_DECIMALS)
             length = np.hypot(*(q - a).T) + np.hypot(*(b - q).T)
             try_ = np.flatnonzero(np.isfinite(length) & (length < best - 1e-9))
             if try_.size == 0:
@@ -361,9 +450,15 @@ def _drop_collinear(p: np.ndarray) -> np.ndarray:
     return p[keep]
 
 
-def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
+def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0, keep: Keep | None = None
              ) -> tuple[np.ndarray, np.ndarray]:
-    """Insert points so that no step is longer than ``spacing`` (vertices kept)."""
+    """Insert points so that no step is longer than ``spacing`` (vertices kept).
+
+    With ``keep`` (``exact``, see :class:`Keep`), a segment that keeps less than
+    ``floor + MARGIN`` gets its points only if, rounded as paths.csv writes them, every
+    step between them still keeps the floor (else it stays one step: its ends are written
+    as they are).
+    """
     if x.size < 2:
         return x, y
     seg = np.hypot(np.diff(x), np.diff(y))
@@ -373,7 +468,25 @@ def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0
     t = (np.arange(base.size) - first[base]) / n[base]
     ox = x[base] + t * (x[base + 1] - x[base])
     oy = y[base] + t * (y[base + 1] - y[base])
-    return np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]])
+    ox, oy = np.concatenate([ox, x[-1:]]), np.concatenate([oy, y[-1:]])
+    if keep is None or not keep.exact or keep.floor <= 0 or not (n > 1).any():
+        return ox, oy
+    split = np.flatnonzero(n > 1)
+    cm = keep.cmap
+    low = split[cm.segment_clearance(x[split], y[split], x[split + 1], y[split + 1],
+                                     cap=keep.loose) < keep.loose]
+    if low.size == 0:
+        return ox, oy
+    sub = np.flatnonzero(np.isin(base, low))      # the steps on those segments
+    qx, qy = np.round(ox, POSE_DECIMALS), np.round(oy, POSE_DECIMALS)
+    ok = cm.segments_clear(qx[sub], qy[sub], qx[sub + 1], qy[sub + 1], keep.floor)
+    bad = np.unique(base[sub[~ok]])
+    if bad.size == 0:
+        return ox, oy
+    drop = np.zeros(ox.size, dtype=bool)
+    drop[:-1] = np.isin(base, bad)
+    drop[first[bad]] = False                      # the segments' own first vertices stay
+    return ox[~drop], oy[~drop]
 
 
 def resample_poses(x: np.ndarray, y: np.ndarray, theta: np.ndarray, spacing: float,

@@ -820,6 +820,14 @@ def _versus_optimum(run: MapRun, plans: dict, names, settings, budget, group, lo
             answers[c] = {"build": time.perf_counter() - t0, "spent": 0.0, "res": {},
                           "cap": max(500, min(MAX_EXPANDED, int(EXPANSION_WORK / max(nodes, 1))))}
         ans = answers[c]
+        # a disc's paths, as written, must keep its radius (to the CSV's precision on a ROS
+        # map, to the float tolerance 1e-9 cells on a grid map, whose col, row are exact)
+        keeps = None
+        if radius > 0:
+            done = [n for n in names if _reached(plan, n)]
+            tol = CSV_TOL_M / m.res if m.world else 1e-9
+            got = run.fld.polylines([plan["paths"][n][:, :2] for n in done]) if done else []
+            keeps = int(sum(v < radius / m.res - tol for v in got))
         ratios, below = [], 0
         lacking = gave_up = unbudgeted = not_reached = unreachable = 0
         gaps = []
@@ -857,7 +865,7 @@ def _versus_optimum(run: MapRun, plans: dict, names, settings, budget, group, lo
                     "budget": unbudgeted, "oracle_unreachable": unreachable,
                     "not_reached": not_reached, "median": st["median"], "p95": st["p95"],
                     "max": st["max"], "min": min(ratios) if ratios else None, "below": below,
-                    "gap_max": max(gaps) if gaps else None,
+                    "gap_max": max(gaps) if gaps else None, "radius_violations": keeps,
                     "oracle_s": ans["spent"] + ans["build"], "ratios": ratios})
         row["excluded"] = lacking + gave_up + unbudgeted + unreachable
         out.append(row)
@@ -869,10 +877,27 @@ def _versus_optimum(run: MapRun, plans: dict, names, settings, budget, group, lo
 
 # -- grid-frame maps: length against the optimum only ------------------------------------------
 
+def grid_radius(centre_clearance: np.ndarray, region: np.ndarray) -> float:
+    """The robot radius of a grid map's length row (cells): :data:`GRID_RADIUS`, unless no
+    cell centre of the map's largest region keeps more than that -- then no disc of that
+    radius fits at any goal (a 1-wide maze, whose centres keep 0.5, 0.71 at junctions), and
+    the row measures the disc of half the median clearance of those centres (0.25 in a
+    1-wide maze: half its corridors)."""
+    cc = centre_clearance[region]
+    if cc.size == 0 or (cc > GRID_RADIUS).any():
+        return GRID_RADIUS
+    return 0.5 * float(np.median(cc))
+
+
 def _grid_map(m: BenchMap, quick: bool, log: Log, tmp: Path, group: str) -> MapRun:
     t_map = time.perf_counter()
     n = QUICK_GRID_STARTS if quick else GRID_STARTS
     run, region, cc, rng = _prepare(m, n, GRID_RADIUS, GRID_RADIUS, SEED)
+    radius = grid_radius(cc, region)
+    if radius != GRID_RADIUS:
+        run.info["note"] = "; ".join(v for v in (run.info["note"], (
+            f"no cell centre keeps more than {GRID_RADIUS:g} cell, so no disc of that radius "
+            f"fits at any goal: robot radius {radius:g} cell instead")) if v)
     work = tmp / f"{group}-{m.name}"
     work.mkdir(parents=True, exist_ok=True)
     cols, rows = run.starts
@@ -880,13 +905,12 @@ def _grid_map(m: BenchMap, quick: bool, log: Log, tmp: Path, group: str) -> MapR
     starts_csv = work / "starts.csv"
     _write_starts(starts_csv, m, cols, rows, names)
     plans = _plans(run, work, starts_csv, names, log,
-                   [(0.0, 0.0), (0.0, None), (GRID_RADIUS, 0.0)])
+                   [(0.0, 0.0), (0.0, None), (radius, 0.0)])
     default = plans.get((0.0, None), {}).get("clearance")
     settings = [("c = 0" + (" (= the default)" if default == 0 else ""), 0.0, 0.0, 0.0)]
     if default:
         settings.append((f"default (c = {default:g} cells)", 0.0, None, default))
-    settings.append((f"robot radius {GRID_RADIUS:g} cell, --clearance 0", GRID_RADIUS, 0.0,
-                     GRID_RADIUS))
+    settings.append((f"robot radius {radius:g} cell, --clearance 0", radius, 0.0, radius))
     run.length = _versus_optimum(run, plans, names, settings,
                                  GRID_ORACLE_BUDGET, group, log)
     run.info["seconds"] = time.perf_counter() - t_map
@@ -1140,6 +1164,7 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
         Column("excluded_text", "excluded: clearance / unreachable / budget", "str"),
         Column("not_reached", "fluidplan not reached"), Column("median", "median"),
         Column("p95", "p95"), Column("max", "max"), Column("below", "below the bound"),
+        Column("radius_violations", "paths nearer a wall than r"),
         Column("gap_max", "oracle gap"), Column("oracle_s", "oracle s", "s"),
         Column("error", "error", "str", "left")], lrows, [
             "Each reached path's polyline length ÷ the Euclidean shortest path keeping the "
@@ -1157,7 +1182,13 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
             "the space is narrower).",
             f"Settings: `--clearance 0`; the default (no option); `--robot-radius r "
             f"--clearance 0` with r = {TB3_RADIUS} m (ROS) or {GRID_RADIUS:g} cell (grid "
-            "maps, where the default clearance is 0). ROS: the point starts of table 3; "
+            "maps, where the default clearance is 0), but on a map where no cell centre keeps "
+            f"more than {GRID_RADIUS:g} cell (no disc of it fits at any goal: the 1-wide "
+            "maze, whose centres keep 0.5) half the median clearance of the centres (0.25 "
+            "cell in the 1-wide maze). A disc keeps its radius closed: it may pass a gap "
+            "exactly 2r wide, touching both sides, as the oracle's optimum does; every "
+            "written path is checked to keep r to 1e-9 cells. ROS: the point starts of "
+            "table 3; "
             f"grid maps: {GRID_STARTS} seeded starts and one goal each (MovingAI maps from "
             "benchmarks/movingai/, generated maps fluidplan.gallery.FAMILIES, seed "
             f"{SEED}, at {FAMILY_SIZE}² but the mazes at {MAZE_SIZE}² unless --size is given: "
@@ -1298,10 +1329,13 @@ def _targets(ros, runs, srows, quick) -> list[Target]:
         if below and kind != "default":       # the default yields by design; c = 0, r do not
             parts.append(f"{below} of {sum(r.get('compared', 0) for r in sel)} paths are "
                          "shorter than the bound, i.e. do not keep the clearance")
+        viol = sum(r.get("radius_violations") or 0 for r in sel)
+        if viol:
+            parts.append(f"{viol} paths pass nearer a wall than the radius as written")
         text = "; ".join(parts)
         out.append(Target(f"robots: length at {label} ÷ the exact optimum at that clearance "
                           "(median ≤ 1.01, p95 ≤ 1.03 per map; ROS, MovingAI, generated)",
                           "≤ 1.01 / ≤ 1.03", text,
-                          verdict(False if fails else (True if meas and not missing
-                                                       else None)), cmd))
+                          verdict(False if fails or viol else (True if meas and not missing
+                                                               else None)), cmd))
     return out

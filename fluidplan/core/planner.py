@@ -41,6 +41,7 @@ from .tracing import (
     route_costs,
     route_successor,
     successor_rule,
+    tight_segments,
     tighten,
     walk_cells,
     walk_streamlines,
@@ -270,6 +271,12 @@ class Planner:
                              relax=method == "shortest")
             for j, a, b in zip(sel, tx, ty, strict=True):
                 xs[j], ys[j] = a, b
+        low: dict[int, np.ndarray] = {}
+        if opts.tighten and opts.spacing and keep.exact:
+            # the segments spacing must not bend by rounding (one query for every path)
+            sel = [j for j in range(len(robots)) if ok[j]]
+            low = dict(zip(sel, tight_segments(keep, [xs[j] for j in sel], [ys[j] for j in sel]),
+                           strict=True))
         per_start = (time.perf_counter() - tb) / max(len(robots), 1)
         out: list[PlannedPath | None] = [None] * len(robots)
         done = []
@@ -286,7 +293,7 @@ class Planner:
                                      f"{xs[j].size} poses", xs[j], ys[j])
                 continue
             if opts.tighten and opts.spacing:
-                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing, keep)
+                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing, keep, low.get(j))
             done.append(j)
         done = self._as_written(robots, xs, ys, done, out)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],

@@ -14,9 +14,9 @@ from .field import DescentField
 from .quantise import quantise_paths
 from .route import DiscRoute, disc_moves, route_costs, route_successor
 from .streamline import walk_streamlines
-from .tighten import MARGIN, Keep, centre, resample, resample_poses, tighten
+from .tighten import MARGIN, Keep, centre, resample, resample_poses, tight_segments, tighten
 from .walk import CELL_METHODS, successor_rule, walk_cells
 
 __all__ = ["DescentField", "CELL_METHODS", "successor_rule", "walk_cells", "walk_streamlines",
            "tighten", "resample", "resample_poses", "route_costs", "route_successor", "Keep",
-           "centre", "MARGIN", "disc_moves", "quantise_paths", "DiscRoute"]
+           "centre", "MARGIN", "disc_moves", "quantise_paths", "DiscRoute", "tight_segments"]

@@ -266,7 +266,15 @@ class DiscRoute:
         gd = lat[gi, gj].astype(np.float64) - tol
         close = np.flatnonzero(gd < need + tol)
         if close.size:
-            gd[close] = cmap.points(gx[close], gy[close])
+            # a lattice clearance is half the root of a whole number k of squared half cells,
+            # and float32 holds it to 2^-24 (relative): below k = 2^22, (2 lat)^2 rounds back
+            # to k itself, so its exact clearance is known without a query
+            k2 = np.rint((2.0 * lat[gi[close], gj[close]].astype(np.float64)) ** 2)
+            exact = 0.5 * np.sqrt(k2)
+            far = np.flatnonzero(k2 >= 2.0 ** 22)
+            if far.size:
+                exact[far] = cmap.points(gx[close[far]], gy[close[far]])
+            gd[close] = exact
             ok = gd >= need - EPS
             gi, gj, gx, gy, gd = gi[ok], gj[ok], gx[ok], gy[ok], gd[ok]
         k = gi.size
@@ -295,6 +303,17 @@ class DiscRoute:
                 if not src.size:
                     continue
                 length = 0.5 * float(np.hypot(di, dj))
+                if di == 0 or dj == 0:
+                    # half a cell along a row or column of the lattice: no side or corner of a
+                    # square (on the lattice's lines) starts or ends strictly inside it, so
+                    # the distance to each square is monotone along it and the segment keeps
+                    # the lesser of its ends' clearances, exactly
+                    ok = np.minimum(clear[src], clear[dst]) >= need - EPS
+                    src, dst = src[ok], dst[ok]
+                    rows.append(src - m)
+                    cols.append(dst)
+                    vals.append(length * 0.5 * (ncost[src] + ncost[dst]))
+                    continue
                 ok = 0.5 * (clear[src] + clear[dst] - length) > need
                 doubt = np.flatnonzero(~ok)
                 if doubt.size:

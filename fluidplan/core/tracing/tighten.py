@@ -24,7 +24,7 @@ from ..collision import BlockedFeatures, segments_valid
 from ..grid import wrap_degrees
 from ..path import POSE_DECIMALS
 
-__all__ = ["Keep", "tighten", "centre", "resample", "resample_poses"]
+__all__ = ["Keep", "tighten", "centre", "resample", "resample_poses", "tight_segments"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -359,10 +359,8 @@ def _round_corners(obstacles, keep, cat, pid, need):
         cut = lo > 1e-3
         if not cut.any():
             break
-        q1, q2, ok = _chamfer(obstacles, keep, p, ua, ub, lo, want, pin, ends)
-        cut &= ok
-        if not cut.any():
-            break
+        # the chamfers found (each ``lo`` > 0 was tested as it is: the same points again)
+        q1, q2, _ok = _chamfer(obstacles, keep, p, ua, ub, lo, want, pin, ends, check=False)
         v, want, q1, q2 = v[cut], want[cut], q1[cut], q2[cut]
         # every cut vertex becomes two: q1 (segment to q2 keeps ``want``), then q2
         reps = np.ones(cat.shape[0], dtype=np.int64)
@@ -379,18 +377,21 @@ def _round_corners(obstacles, keep, cat, pid, need):
     return cat, pid, need
 
 
-def _chamfer(obstacles, keep, p, ua, ub, s, want, pin, ends):
-    """The chamfers ``p + s ua``, ``p + s ub`` of corners ``p``, and whether each is valid
-    (keeps ``want``).  Those of a tight segment's corner (``pin``) are rounded to paths.csv's
-    lattice, so they leave the corner's segments by a little: their segments from the
-    previous vertex and to the next (``ends``: those vertices and what the segments keep)
-    are checked again as well."""
+def _chamfer(obstacles, keep, p, ua, ub, s, want, pin, ends, check: bool = True):
+    """The chamfers ``p + s ua``, ``p + s ub`` of corners ``p``, and (``check``) whether each
+    is valid (keeps ``want``; else None).  Those of a tight segment's corner (``pin``) are
+    rounded to paths.csv's lattice, so they leave the corner's segments by a little: their
+    segments from the previous vertex and to the next (``ends``: those vertices and what
+    the segments keep) are checked again as well."""
     q1, q2 = p + s[:, None] * ua, p + s[:, None] * ub
+    if pin.any():
+        q1[pin] = np.round(q1[pin], POSE_DECIMALS)
+        q2[pin] = np.round(q2[pin], POSE_DECIMALS)
+    if not check:
+        return q1, q2, None
     ok = _valid(obstacles, keep, q1, q2, want)
     if pin.any():
         a, b, need_a, need_b = ends
-        q1[pin] = np.round(q1[pin], POSE_DECIMALS)
-        q2[pin] = np.round(q2[pin], POSE_DECIMALS)
         k = np.flatnonzero(pin)
         ok[k] = _valid(obstacles, keep, np.concatenate([q1[k], a[k], q2[k]]),
                        np.concatenate([q2[k], q1[k], b[k]]),
@@ -450,14 +451,27 @@ def _drop_collinear(p: np.ndarray) -> np.ndarray:
     return p[keep]
 
 
-def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0, keep: Keep | None = None
-             ) -> tuple[np.ndarray, np.ndarray]:
+def tight_segments(keep: Keep, xs: list[np.ndarray], ys: list[np.ndarray]
+                   ) -> list[np.ndarray]:
+    """Per path, which segments keep less than ``floor + MARGIN`` (one batched query)."""
+    if not xs:
+        return []
+    sizes = np.array([max(x.size - 1, 0) for x in xs])
+    a = np.concatenate([np.stack([x[:-1], y[:-1]], 1) for x, y in zip(xs, ys, strict=True)])
+    b = np.concatenate([np.stack([x[1:], y[1:]], 1) for x, y in zip(xs, ys, strict=True)])
+    low = (keep.cmap.segment_clearance(a[:, 0], a[:, 1], b[:, 0], b[:, 1], cap=keep.loose)
+           < keep.loose) if a.size else np.zeros(0, dtype=bool)
+    return np.split(low, np.cumsum(sizes)[:-1])
+
+
+def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0, keep: Keep | None = None,
+             low: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Insert points so that no step is longer than ``spacing`` (vertices kept).
 
     With ``keep`` (``exact``, see :class:`Keep`), a segment that keeps less than
-    ``floor + MARGIN`` gets its points only if, rounded as paths.csv writes them, every
-    step between them still keeps the floor (else it stays one step: its ends are written
-    as they are).
+    ``floor + MARGIN`` (``low``, per segment, :func:`tight_segments`, if known) gets its
+    points only if, rounded as paths.csv writes them, every step between them still keeps
+    the floor (else it stays one step: its ends are written as they are).
     """
     if x.size < 2:
         return x, y
@@ -473,8 +487,11 @@ def resample(x: np.ndarray, y: np.ndarray, spacing: float = 1.0, keep: Keep | No
         return ox, oy
     split = np.flatnonzero(n > 1)
     cm = keep.cmap
-    low = split[cm.segment_clearance(x[split], y[split], x[split + 1], y[split + 1],
-                                     cap=keep.loose) < keep.loose]
+    if low is None:
+        low = split[cm.segment_clearance(x[split], y[split], x[split + 1], y[split + 1],
+                                         cap=keep.loose) < keep.loose]
+    else:
+        low = split[np.asarray(low, dtype=bool)[split]]
     if low.size == 0:
         return ox, oy
     sub = np.flatnonzero(np.isin(base, low))      # the steps on those segments

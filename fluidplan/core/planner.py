@@ -17,6 +17,7 @@ from scipy import ndimage
 
 from ..errors import InputError
 from .clearance import ClearanceMap
+from .collision import EPS
 from .grid import cell_of, cells_of, wrap_degrees
 from .path import POSE_DECIMALS, PlannedPath, Status, failed_path
 from .potential import Potential
@@ -40,6 +41,7 @@ from .tracing import (
     route_costs,
     route_successor,
     successor_rule,
+    tight_segments,
     tighten,
     walk_cells,
     walk_streamlines,
@@ -332,7 +334,10 @@ class Planner:
                     ys[j] = np.concatenate([[rb.y], ys[j]])
         if opts.tighten:
             sel = [j for j in range(len(robots)) if ok[j]]
-            keep = Keep(self.clearance_map, radius, radius + opts.clearance)
+            # a disc's route is on the half-cell lattice, written as it is: it may keep the
+            # radius closed through a passage exactly twice as wide (see Keep)
+            keep = Keep(self.clearance_map, radius, radius + opts.clearance,
+                        exact=method == "shortest" and radius > 0)
             px, py = [xs[j] for j in sel], [ys[j] for j in sel]
             if method == "shortest":          # the route was costed for centred vertices
                 px, py = centre(keep, px, py)
@@ -340,6 +345,12 @@ class Planner:
                              relax=method == "shortest")
             for j, a, b in zip(sel, tx, ty, strict=True):
                 xs[j], ys[j] = a, b
+        low: dict[int, np.ndarray] = {}
+        if opts.tighten and opts.spacing and keep.exact:
+            # the segments spacing must not bend by rounding (one query for every path)
+            sel = [j for j in range(len(robots)) if ok[j]]
+            low = dict(zip(sel, tight_segments(keep, [xs[j] for j in sel], [ys[j] for j in sel]),
+                           strict=True))
         per_start = (time.perf_counter() - tb) / max(len(robots), 1)
         out: list[PlannedPath | None] = [None] * len(robots)
         done = []
@@ -356,7 +367,7 @@ class Planner:
                                      f"{xs[j].size} poses", xs[j], ys[j])
                 continue
             if opts.tighten and opts.spacing:
-                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing)
+                xs[j], ys[j] = resample(xs[j], ys[j], opts.spacing, keep, low.get(j))
             done.append(j)
         done = self._as_written(robots, xs, ys, done, out)
         finished = self._profile_paths(field, [robots[j] for j in done], [xs[j] for j in done],
@@ -371,7 +382,8 @@ class Planner:
         rounded (:func:`quantise_paths`); one no repair saves is ``stuck`` in ``out``, not
         written.  The map's own walls, not the potential's: a disc's potential lives on its
         configuration space, whose cells a path keeping the radius exactly may cross (the
-        radius itself is kept through rounding by the tightening margin)."""
+        radius itself is kept through rounding by the tightening margin, and on a tight
+        segment, see :class:`~.tracing.Keep`, by its ends being written as they are)."""
         qx, qy, good = quantise_paths(self.clearance_map.obstacles, [xs[j] for j in done],
                                       [ys[j] for j in done])
         kept = []
@@ -413,6 +425,10 @@ class Planner:
         th = np.zeros(x.size)
         th[1:] = seg
         clearance = self.clearance_map.polyline_clearance(x, y, bounds) - radius
+        if radius > 0:
+            # a disc through a passage exactly twice its radius wide touches both walls: it
+            # keeps the radius to the float tolerance EPS, reported as 0, not -1e-16
+            clearance[(clearance < 0) & (clearance >= -EPS)] = 0.0
         out = []
         method = self.options.method
         for j, rb in enumerate(rbs):

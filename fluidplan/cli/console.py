@@ -25,8 +25,8 @@ import click
 
 from ..errors import InputError
 
-__all__ = ["Progress", "emit_json", "isatty", "one_line", "result", "warn", "error_line",
-           "plan_with_progress", "MESSAGE_LIMIT"]
+__all__ = ["Progress", "emit_json", "json_text", "isatty", "one_line", "result", "warn",
+           "error_line", "plan_with_progress", "progress_bar", "MESSAGE_LIMIT"]
 
 #: The longest message line fluidplan prints on stderr (characters).
 MESSAGE_LIMIT = 400
@@ -104,10 +104,6 @@ class Progress:
     def __call__(self, iteration: int, residual: float) -> None:
         self._show(lambda: f"iteration {iteration}, residual {residual:.2e}")
 
-    def count(self, done: int, total: int, unit: str = "starts") -> None:
-        """``label: done / total unit, t s``; the last count is always shown."""
-        self._show(lambda: f"{done:,} / {total:,} {unit}", force=done >= total)
-
     def _show(self, text, *, force: bool = False) -> None:
         """``label: text(), t s`` on the line, at most ten times a second."""
         if not self.enabled:
@@ -127,16 +123,67 @@ class Progress:
             self._shown = False
 
 
-#: Starts planned between two progress updates (the planner's own batch size).
+class _NoBar:
+    """What :func:`progress_bar` yields when no bar is shown: updates do nothing."""
+
+    shown = False
+
+    def update(self, n_steps: int = 1, current_item=None) -> None:
+        pass
+
+    def clear(self) -> None:
+        pass
+
+
+class _Bar:
+    """click's progress bar, and a way to print a line of stderr without breaking it."""
+
+    shown = True
+
+    def __init__(self, bar, stream) -> None:
+        self._bar, self._stream = bar, stream
+
+    def update(self, n_steps: int = 1, current_item=None) -> None:
+        self._bar.update(n_steps, current_item)
+
+    def clear(self) -> None:
+        """Clear the bar's line (the next update draws it again), e.g. before a warning."""
+        self._stream.write("\r\033[K")
+        self._stream.flush()
+
+
+@contextlib.contextmanager
+def progress_bar(length: int, label: str, *, quiet: bool = False, stream=None):
+    """A progress bar with position, percentage and ETA (click's ``progressbar``) on stderr,
+    only when stderr is a terminal and not ``quiet``: otherwise nothing at all is written
+    (click would print the label once on a pipe).  Yields an object with ``update(n)``
+    and ``clear()``."""
+    stream = stream or sys.stderr
+    if quiet or length <= 0 or not isatty(stream):
+        yield _NoBar()
+        return
+    with click.progressbar(length=length, label=label, file=stream, show_eta=True,
+                           show_pos=True, show_percent=True) as bar:
+        yield _Bar(bar, stream)
+
+
+#: Starts planned between two updates of the planning bar: about a twentieth of them, but
+#: at least PLAN_MIN_CHUNK and at most PLAN_CHUNK.  The planner works on many starts at once;
+#: in chunks of 500 a plan of 4000 starts on configs/demo.yaml took ~15% longer (shortest)
+#: than in one call, in chunks of 20 three times as long, so a plan of up to 512 starts
+#: is one chunk (the bar goes from 0 to done).
 PLAN_CHUNK = 4096
+PLAN_MIN_CHUNK = 512
+PLAN_STEPS = 20
 
 
-def plan_with_progress(planner, robots, *, quiet: bool = True, chunk: int = PLAN_CHUNK):
-    """``planner.plan(robots)``, in chunks with a progress line on a terminal.
+def plan_with_progress(planner, robots, *, quiet: bool = True, chunk: int | None = None):
+    """``planner.plan(robots)``, in chunks with a progress bar (and ETA) on a terminal.
 
     Every robot's shape is checked against the solution before the first chunk
     is planned, so a missing one is refused before any work.  The planner keeps
     its tracing state between chunks; the paths are the same as in one call.
+    ``chunk``: starts per chunk (default: see :data:`PLAN_CHUNK`).
     """
     from ..core.planner import MissingShapeError
 
@@ -144,17 +191,36 @@ def plan_with_progress(planner, robots, *, quiet: bool = True, chunk: int = PLAN
     for rb in robots:
         if rb.shape is not None and planner.solution.space(rb.shape) is None:
             raise MissingShapeError(rb)
-    progress = Progress("planning", quiet=quiet)
-    if len(robots) <= chunk or not progress.enabled:
+    if len(robots) < 2 or quiet or not isatty(sys.stderr):
         return planner.plan(robots)
+    if chunk is None:
+        chunk = min(PLAN_CHUNK, max(PLAN_MIN_CHUNK, -(-len(robots) // PLAN_STEPS)))
     paths = []
-    try:
-        for lo in range(0, len(robots), chunk):
-            paths.extend(planner.plan(robots[lo:lo + chunk]))
-            progress.count(len(paths), len(robots))
-    finally:
-        progress.done()
+    with progress_bar(len(robots), "planning") as bar:
+        for part in _chunks(robots, chunk):
+            done = planner.plan(part)
+            paths.extend(done)
+            bar.update(len(done))
     return paths
+
+
+def _chunks(robots, size: int):
+    """Runs of at most ``size`` consecutive robots; a rigid (not disc) robot is planned one
+    by one anyway (a search of its own, seconds each), so it is a chunk of its own."""
+    run: list = []
+    for rb in robots:
+        if rb.shape is not None and rb.shape.kind != "circle":
+            if run:
+                yield run
+                run = []
+            yield [rb]
+        else:
+            run.append(rb)
+            if len(run) == size:
+                yield run
+                run = []
+    if run:
+        yield run
 
 
 def isatty(stream) -> bool:
@@ -174,10 +240,14 @@ def emit_json(doc: dict) -> None:
     The angle unit follows the document's ``frame``: radians in the world frame
     (REP-103), degrees in the grid frame.
     """
+    result(json_text(doc), escape=False)
+
+
+def json_text(doc: dict) -> str:
+    """The text of a JSON document as :func:`emit_json` prints it (``batch.json`` too)."""
     doc = {"schema_version": SCHEMA_VERSION,
            "angle_unit": "radians" if doc.get("frame") == "world" else "degrees", **doc}
-    result(json.dumps(doc, sort_keys=True, indent=2, allow_nan=False, default=_default),
-           escape=False)
+    return json.dumps(doc, sort_keys=True, indent=2, allow_nan=False, default=_default)
 
 
 def _default(o):

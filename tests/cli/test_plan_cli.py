@@ -1099,8 +1099,9 @@ def test_plan_has_a_memory_guard(cli, room, room_potential):
 
 
 def test_progress_over_many_starts_on_a_terminal(room_potential, monkeypatch):
-    """Planning in chunks shows a count on a terminal and gives the very same paths."""
+    """Planning in chunks shows a bar on a terminal and gives the very same paths."""
     import io
+    import re
 
     import fluidplan.cli.console as console
     from fluidplan.api import load_solution
@@ -1110,10 +1111,14 @@ def test_progress_over_many_starts_on_a_terminal(room_potential, monkeypatch):
     sol = load_solution(room_potential)
     robots = [Robot(f"r{i}", 3.0 + (i % 15), 3.0 + (i % 10)) for i in range(50)]
     once = Planner(sol).plan(robots)
-    screen = io.StringIO()
-    monkeypatch.setattr(console, "isatty", lambda stream: True)
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    screen = Terminal()
     monkeypatch.setattr(console.sys, "stderr", screen)
     chunked = console.plan_with_progress(Planner(sol), robots, quiet=False, chunk=8)
-    assert "planning: 50 / 50 starts" in screen.getvalue()
+    counts = re.findall(r"planning\s+\[[#-]+\]\s+(\d+)/50", screen.getvalue())
+    assert counts == ["0", "8", "16", "24", "32", "40", "48", "50"], screen.getvalue()
     for a, b in zip(once, chunked, strict=True):
         assert a.name == b.name and np.array_equal(a.x, b.x) and np.array_equal(a.y, b.y)

@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import click
 
+from ..core.path import Status
 from ..core.problem import PLANNERS, SOLVERS, SOURCE_MODELS, SolverOptions
 from ..errors import InputError
 from ..io.numbers import NUMBER_FORM, parse_number
@@ -25,7 +26,8 @@ from ..io.starts_csv import MAX_COORDINATE
 __all__ = ["debug_option", "json_option", "quiet_option", "scenario_option", "solver_options",
            "planner_option", "max_memory_option", "goal_option", "start_option",
            "robot_radius_option", "clearance_option", "spacing_option", "planner_overrides",
-           "parse_point", "parse_size", "NUMBER", "png_output"]
+           "parse_point", "parse_size", "NUMBER", "png_output", "fail_on_option",
+           "parse_fail_on", "DEFAULT_FAIL_ON"]
 
 
 def debug_option(f):
@@ -198,6 +200,40 @@ clearance_option = click.option(
 spacing_option = click.option(
     "--spacing", type=NUMBER, default=None, metavar="D", callback=_length("--spacing"),
     help="Poses at most D apart along every path (map units). Default: one cell.")
+
+
+#: The statuses ``--fail-on`` may name: every one but ``reached``, which never fails.
+FAIL_ON_STATUSES = tuple(str(s) for s in Status if s != Status.REACHED)
+#: Without ``--fail-on``: every status but ``reached`` gives exit 3 (SPEC.md).
+DEFAULT_FAIL_ON = frozenset(FAIL_ON_STATUSES)
+
+
+def parse_fail_on(text: str, option: str = "--fail-on") -> frozenset[str]:
+    """``"stuck,off_map"`` -> the statuses that give exit 3; ``click.BadParameter``
+    naming the valid ones for any other name (``reached`` included: it never fails)."""
+    names = [n.strip() for n in text.split(",")]
+    valid = ", ".join(FAIL_ON_STATUSES)
+    if not any(names):
+        raise click.BadParameter(f"name at least one status of: {valid} (got {text!r})",
+                                 param_hint=option)
+    bad = [n for n in names if n not in FAIL_ON_STATUSES]
+    if bad:
+        why = ("'reached' never gives exit 3; " if bad == ["reached"] else
+               f"unknown status {', '.join(repr(b) for b in bad)}; ")
+        raise click.BadParameter(f"{why}valid statuses: {valid} (got {text!r})",
+                                 param_hint=option)
+    return frozenset(names)
+
+
+def _fail_on(ctx, param, value):
+    return DEFAULT_FAIL_ON if value is None else parse_fail_on(value)
+
+
+fail_on_option = click.option(
+    "--fail-on", "fail_on", metavar="STATUS,...", default=None, callback=_fail_on,
+    help="The path statuses that give exit 3, comma-separated, of: "
+         + ", ".join(FAIL_ON_STATUSES) + ". Default: all of them (every status but "
+         "reached); e.g. --fail-on unreachable,stuck lets blocked and off-map starts pass.")
 
 
 def planner_overrides(planner, frame, *, clearance=None, spacing=None):

@@ -20,6 +20,7 @@ from .notices import planner_notices
 from .options import (
     clearance_option,
     debug_option,
+    fail_on_option,
     json_option,
     max_memory_option,
     planner_option,
@@ -38,6 +39,7 @@ Examples:
   fluidplan plan --reuse potential.npz --start 10,20 --start 200,40,90 -o out/
   fluidplan plan --reuse potential.npz --starts starts.csv -o out/ --overlay out/overlay.png
   fluidplan plan --reuse potential.npz -s configs/demo.yaml --method fdc --json
+  fluidplan plan --reuse potential.npz --starts starts.csv --fail-on unreachable
 """
 
 
@@ -54,6 +56,7 @@ Examples:
 @robot_radius_option
 @clearance_option
 @spacing_option
+@fail_on_option
 @click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
               default="out", show_default=True,
               help="Folder for paths.csv and summary.csv.")
@@ -64,12 +67,13 @@ Examples:
 @quiet_option
 @debug_option
 def command(potential_path, scenario, start_args, starts_file, method, robot_radius, clearance,
-            spacing, outdir, overlay, max_memory, as_json, quiet):
+            spacing, fail_on, outdir, overlay, max_memory, as_json, quiet):
     """Trace a path from every start down a saved potential, without solving again.
 
     Starts come from --start, --starts and the scenario's robots and starts.
     Exit 0 when every path reached its goal, 3 when some did not (summary.csv
-    says why: unreachable, start_blocked, stuck, no_feasible_pose).
+    says why: unreachable, start_blocked, off_map, stuck, no_feasible_pose;
+    --fail-on chooses which of them give exit 3).
     """
     t0 = time.perf_counter()
     solution, scen, frame = solution_and_scenario(potential_path, scenario, agree=True)
@@ -94,5 +98,5 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
     # all of paths.csv, summary.csv and the overlay, or none; stdout first (see run)
     with output_batch():
         rows, outputs = write_plan_files(out, paths, solution, frame, overlay)
-        return PlanReport(paths, planner, frame, rows, outputs).emit(as_json=as_json,
-                                                                      quiet=quiet, t0=t0)
+        return PlanReport(paths, planner, frame, rows, outputs, fail_on=fail_on).emit(
+            as_json=as_json, quiet=quiet, t0=t0)

@@ -14,9 +14,10 @@ from ..errors import InputError
 from ..io.paths_csv import write_paths_csv, write_summary_csv
 from .console import emit_json, plan_with_progress, result, warn
 from .exitcodes import ExitCode
-from .options import planner_overrides
+from .options import DEFAULT_FAIL_ON, planner_overrides
 
-__all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport", "WARNINGS"]
+__all__ = ["planner_options", "plan_robots", "write_plan_files", "PlanReport", "WARNINGS",
+           "status_counts"]
 
 #: Starts named one by one on stderr when they do not reach their goal; the rest are counted.
 WARNINGS = 20
@@ -68,15 +69,27 @@ def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=Non
     return rows, outputs
 
 
+def status_counts(paths) -> dict[str, int]:
+    """Paths per status, every status named (0 for none), in the order of :class:`Status`."""
+    counts = {str(s): 0 for s in Status}
+    for p in paths:
+        counts[str(p.status)] += 1
+    return counts
+
+
 @dataclass
 class PlanReport:
-    """The outcome of a batch of paths: what stdout says, what stderr warns, the exit code."""
+    """The outcome of a batch of paths: what stdout says, what stderr warns, the exit code.
+
+    ``fail_on``: the statuses that give exit 3 (``--fail-on``; default all but reached).
+    """
 
     paths: list[PlannedPath]
     planner: PlannerOptions
     frame: object
     rows: list[dict]
     outputs: dict[str, str]
+    fail_on: frozenset[str] = DEFAULT_FAIL_ON
 
     @property
     def reached(self) -> int:
@@ -84,31 +97,42 @@ class PlanReport:
 
     @property
     def exit_code(self) -> int:
-        ok = self.reached == len(self.paths)
-        return int(ExitCode.OK if ok else ExitCode.NOT_REACHED)
+        failed = any(str(p.status) in self.fail_on for p in self.paths)
+        return int(ExitCode.NOT_REACHED if failed else ExitCode.OK)
+
+    def document(self, t0: float) -> dict:
+        """The ``--json`` document (without the schema version and angle unit that
+        :func:`emit_json` adds); ``compute_seconds`` counts from ``t0``."""
+        return {"method": self.planner.method, "tighten": self.planner.tighten,
+                "clearance": self.planner.clearance * self.frame.cell_size,
+                "paths": self.rows, "reached": self.reached, "total": len(self.paths),
+                "counts": status_counts(self.paths), "outputs": self.outputs,
+                "frame": self.frame.kind, "angle_unit": self.frame.angle_unit,
+                "fail_on": sorted(self.fail_on), "exit_code": self.exit_code,
+                "compute_seconds": time.perf_counter() - t0}
+
+    def warnings(self) -> list[str]:
+        """One line per path that did not reach its goal, up to :data:`WARNINGS`, then a count."""
+        failed = [p for p in self.paths if p.status != Status.REACHED]
+        lines = [f"{p.name}: {p.status} ({p.reason})" for p in failed[:WARNINGS]]
+        if len(failed) > WARNINGS:
+            lines.append(f"... and {len(failed) - WARNINGS} more that did not reach their "
+                         "goal (summary.csv gives each reason)")
+        return lines
+
+    def summary(self) -> str:
+        """The one-line summary of the paths and the files written."""
+        detail = ", ".join(f"{v} {k}" for k, v in sorted(status_counts(self.paths).items())
+                           if v)
+        return (f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
+                + ", ".join(self.outputs.values()))
 
     def emit(self, *, as_json: bool, quiet: bool, t0: float) -> int:
         """Print the summary (or the JSON document) and the warnings; return the exit code."""
         if as_json:
-            counts: dict[str, int] = {}
-            for p in self.paths:
-                counts[str(p.status)] = counts.get(str(p.status), 0) + 1
-            emit_json({"method": self.planner.method, "tighten": self.planner.tighten,
-                       "clearance": self.planner.clearance * self.frame.cell_size,
-                       "paths": self.rows, "reached": self.reached, "total": len(self.paths),
-                       "counts": counts, "outputs": self.outputs, "frame": self.frame.kind,
-                       "compute_seconds": time.perf_counter() - t0})
+            emit_json(self.document(t0))
         elif not quiet:
-            counts: dict[str, int] = {}
-            for p in self.paths:
-                counts[p.status] = counts.get(p.status, 0) + 1
-            detail = ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
-            result(f"{len(self.paths)} paths ({self.planner.method}): {detail}; wrote "
-                   + ", ".join(self.outputs.values()))
-            failed = [p for p in self.paths if p.status != Status.REACHED]
-            for p in failed[:WARNINGS]:
-                warn(f"{p.name}: {p.status} ({p.reason})")
-            if len(failed) > WARNINGS:
-                warn(f"... and {len(failed) - WARNINGS} more that did not reach their goal "
-                     "(summary.csv gives each reason)")
+            result(self.summary())
+            for line in self.warnings():
+                warn(line)
         return self.exit_code

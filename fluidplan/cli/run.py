@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -16,8 +17,10 @@ from .console import Progress, warn
 from .inputs import refuse_overwrite_inputs
 from .notices import planner_notices, solver_notices
 from .options import (
+    DEFAULT_FAIL_ON,
     clearance_option,
     debug_option,
+    fail_on_option,
     json_option,
     max_memory_option,
     quiet_option,
@@ -30,7 +33,8 @@ from .resources import guard_memory
 EPILOG = """\b
 Examples:
   fluidplan run configs/demo.yaml -o out/
-  fluidplan run configs/demo.yaml -o out/ --json | jq .reached
+  fluidplan run configs/demo.yaml -o out/ --json | jq .counts
+  fluidplan run configs/demo.yaml -o out/ --fail-on unreachable,stuck
 """
 
 
@@ -42,17 +46,36 @@ Examples:
 @robot_radius_option
 @clearance_option
 @spacing_option
+@fail_on_option
 @max_memory_option
 @json_option
 @quiet_option
 @debug_option
-def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_json, quiet):
+def command(scenario, outdir, robot_radius, clearance, spacing, fail_on, max_memory, as_json,
+            quiet):
     """Solve the scenario's potential, plan every robot and start, draw the overlay.
 
     Writes OUTDIR/potential.npz, paths.csv, summary.csv and overlay.png.  Exit 0
-    when every path reached its goal, 3 when some did not.
+    when every path reached its goal, 3 when some did not (--fail-on chooses
+    which statuses count).
     """
     t0 = time.perf_counter()
+    return run_scenario(scenario, outdir, robot_radius=robot_radius, clearance=clearance,
+                        spacing=spacing, fail_on=fail_on, max_memory=max_memory,
+                        quiet=quiet or as_json, notice=None if quiet else warn,
+                        finish=lambda report: report.emit(as_json=as_json, quiet=quiet, t0=t0))
+
+
+def run_scenario(scenario, outdir, *, robot_radius=None, clearance=None, spacing=None,
+                 fail_on=DEFAULT_FAIL_ON, max_memory=None, quiet=True, notice=None,
+                 finish: Callable[[PlanReport], object] = lambda report: report):
+    """What ``run`` does for one scenario (``batch`` runs each scenario through it).
+
+    ``quiet`` hides the progress; ``notice(text)`` receives the solver's and
+    planner's notices (None: dropped).  ``finish(report)`` runs before the
+    outputs are committed (``run`` prints its stdout there, so that a stdout that
+    cannot be written leaves no output either); its value is returned.
+    """
     scen = load_scenario(scenario)
     starts = list(scen.all_starts)
     if not starts:
@@ -66,7 +89,7 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
     if robot_radius is not None:
         problem = replace(problem, robot_radius=robot_radius / scen.frame.cell_size)
     guard_memory(problem, max_memory)
-    progress = Progress("solving", quiet=quiet or as_json)
+    progress = Progress("solving", quiet=quiet)
     try:
         solution = solve(problem, callback=progress)
     except InputError as exc:               # e.g. Eq. (2) per region (seed's point model)
@@ -77,12 +100,12 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
         progress.done()
     planner, speed = planner_options(scen, None, scen.frame, clearance=clearance,
                                      spacing=spacing, radius=solution.radius)
-    if not quiet:
+    if notice is not None:
         for n in solver_notices(solution) + planner_notices(planner, starts,
                                                               clearance=clearance,
                                                               spacing=spacing):
-            warn(n)
-    paths = plan_robots(solution, starts, planner, speed, quiet=quiet or as_json)
+            notice(n)
+    paths = plan_robots(solution, starts, planner, speed, quiet=quiet)
     # the four outputs of a run are committed together, or none; stdout is written first,
     # so that a stdout that cannot be written leaves no output either
     with output_batch():
@@ -90,5 +113,4 @@ def command(scenario, outdir, robot_radius, clearance, spacing, max_memory, as_j
         rows, outputs = write_plan_files(out, paths, solution, scen.frame,
                                          out / "overlay.png")
         outputs = {"potential": str(out / "potential.npz"), **outputs}
-        return PlanReport(paths, planner, scen.frame, rows, outputs).emit(
-            as_json=as_json, quiet=quiet, t0=t0)
+        return finish(PlanReport(paths, planner, scen.frame, rows, outputs, fail_on=fail_on))

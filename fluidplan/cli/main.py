@@ -69,7 +69,7 @@ class LazyGroup(click.Group):
     so start-up stays short for pipelines that call fluidplan many times.
     """
 
-    COMMANDS = ("solve", "plan", "run", "render", "check", "bench")
+    COMMANDS = ("solve", "plan", "run", "batch", "render", "check", "bench")
 
     def list_commands(self, ctx):
         return list(self.COMMANDS)
@@ -98,6 +98,7 @@ def cli(debug: bool) -> None:
       fluidplan solve map.png --goal 120,40 -o potential.npz
       fluidplan plan --reuse potential.npz --starts starts.csv -o out/
       fluidplan run configs/demo.yaml -o out/
+      fluidplan batch a.yaml b.yaml -o out/ --jobs 2
       fluidplan check configs/demo.yaml
 
     Exit codes: 0 done, every path reached its goal; 2 bad usage or input;

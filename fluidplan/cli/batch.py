@@ -129,12 +129,57 @@ def _in_process(jobs, done):
         done(job, run_one(job))
 
 
-def _worker_init() -> None:
-    """A pool worker turns the terminating signals into exceptions, as the CLI does, so that
-    a batch stopped by a signal leaves no temporary behind."""
-    from .main import _install_handlers
+#: In a pool's worker: whether a scenario is running (see :func:`_worker_signal`).
+_RUNNING = False
 
-    _install_handlers()
+
+def _pool_run(job: dict) -> dict:
+    """:func:`run_one` in a pool's worker, marked as running for the signal handler.
+
+    A signal that unwound the scenario ends the worker once its temporaries are
+    gone: back in the pool's loop it would wait for a queue lock that a worker
+    stopped between scenarios may have held when it exited."""
+    global _RUNNING
+    from ..io.atomic import cleanup_temporaries
+    from .main import Terminated
+
+    _RUNNING = True
+    try:
+        return run_one(job)
+    except (Terminated, KeyboardInterrupt) as exc:
+        cleanup_temporaries()
+        os._exit(128 + getattr(exc, "signum", 2))
+    finally:
+        _RUNNING = False
+
+
+def _worker_signal(signum, frame):  # pragma: no cover - runs in the pool's workers
+    """A terminating signal in a pool's worker: inside a scenario, an exception that unwinds
+    it (its temporaries are removed, as the CLI does); between scenarios, a quiet exit (the
+    batch is stopping: no traceback of multiprocessing's on the terminal)."""
+    if _RUNNING:
+        from .main import Terminated
+
+        raise Terminated(signum)
+    os._exit(128 + signum)
+
+
+def _worker_init() -> None:
+    import signal
+
+    from ..io.atomic import TERMINATING_SIGNALS
+
+    for sig in TERMINATING_SIGNALS:
+        if sig == getattr(signal, "SIGXFSZ", None):
+            handler = signal.SIG_IGN    # a file past ulimit -f fails with EFBIG instead
+        elif signal.getsignal(sig) == signal.SIG_IGN:
+            continue                    # ignored by the batch's caller: ignored here too
+        else:
+            handler = _worker_signal
+        try:
+            signal.signal(sig, handler)
+        except (OSError, ValueError):
+            continue
 
 
 def _process_pool(jobs, done, n: int) -> None:
@@ -144,7 +189,7 @@ def _process_pool(jobs, done, n: int) -> None:
     pool = ProcessPoolExecutor(max_workers=min(n, len(jobs)), initializer=_worker_init,
                                mp_context=multiprocessing.get_context("spawn"))
     try:
-        futures = {pool.submit(run_one, job): job for job in jobs}
+        futures = {pool.submit(_pool_run, job): job for job in jobs}
         for fut in as_completed(futures):
             done(futures[fut], _result(fut, "the worker process"))
     except BaseException:

@@ -125,13 +125,13 @@ def test_batch_with_a_process_pool(scenarios, tmp_path):
     out = tmp_path / "pool"
     p = subprocess.run([str(FLUIDPLAN), "batch", str(scenarios["a"]), str(scenarios["b"]),
                         str(scenarios["c"]), "-o", str(out), "--jobs", "2", "-q"],
-                       capture_output=True, text=True)
+                       capture_output=True, text=True, timeout=600)   # a guard, not a claim
     doc = check_batch(out, p.returncode, p.stderr)
     assert doc["runner"] == "processes" and doc["jobs"] == 2
     assert p.stdout == ""                   # -q
     solo = tmp_path / "solo"
     subprocess.run([str(FLUIDPLAN), "batch", str(scenarios["a"]), "-o", str(solo), "-q"],
-                   check=True)
+                   check=True, timeout=600)
     for name in ("paths.csv", "summary.csv"):
         assert (out / "a" / name).read_bytes() == (solo / "a" / name).read_bytes()
 
@@ -338,3 +338,47 @@ def test_solve_and_check_json_give_the_schema_and_angle_unit(cli, room, scenario
     r = cli("check", scenarios["a"], "--json")
     doc = json.loads(r.out)
     assert (doc["schema_version"], doc["angle_unit"]) == (2, "degrees")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs a FIFO")
+def test_sigterm_stops_the_pool_and_leaves_no_debris(scenarios, tmp_path):
+    """SIGTERM while b's worker waits on its overlay (a FIFO nobody reads): exit 143, one
+    line, the workers gone, no batch.json, nothing of b, a complete, no temporary."""
+    import signal
+    import time
+
+    from tests.cli.failures import default_signals
+
+    psutil = pytest.importorskip("psutil")
+    out = tmp_path / "out"
+    (out / "b").mkdir(parents=True)
+    os.mkfifo(out / "b" / "overlay.png")
+    proc = subprocess.Popen([str(FLUIDPLAN), "batch", str(scenarios["a"]), str(scenarios["b"]),
+                             "-o", str(out), "--jobs", "2"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, preexec_fn=default_signals)
+    try:
+        deadline = time.monotonic() + 120          # a guard against hanging, not a claim
+        while not all((out / "a" / n).exists() for n in ("paths.csv", "summary.csv",
+                                                          "potential.npz", "overlay.png")):
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "scenario a never finished"
+            time.sleep(0.05)
+        workers = psutil.Process(proc.pid).children(recursive=True)
+        assert workers
+        proc.send_signal(signal.SIGTERM)
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    err = stderr.decode()
+    assert proc.returncode == 143, err
+    assert err.count("\n") == 1 and "terminated (SIGTERM)" in err, err
+    assert stdout == b""
+    _, alive = psutil.wait_procs(workers, timeout=30)
+    assert alive == []
+    assert not (out / "batch.json").exists()
+    assert [p.name for p in (out / "b").iterdir()] == ["overlay.png"]
+    assert sorted(p.name for p in (out / "a").iterdir()) == sorted(
+        ["overlay.png", "paths.csv", "potential.npz", "summary.csv"])
+    no_temporaries(out, out / "a", out / "b")

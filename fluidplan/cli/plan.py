@@ -21,6 +21,7 @@ from .notices import planner_notices
 from .options import (
     clearance_option,
     debug_option,
+    fail_on_option,
     goal_tolerance_option,
     json_option,
     max_memory_option,
@@ -40,6 +41,7 @@ Examples:
   fluidplan plan --reuse potential.npz --start 10,20 --start 200,40,90 -o out/
   fluidplan plan --reuse potential.npz --starts starts.csv -o out/ --overlay out/overlay.png
   fluidplan plan --reuse potential.npz -s configs/demo.yaml --method fdc --json
+  fluidplan plan --reuse potential.npz --starts starts.csv --fail-on unreachable
 """
 
 
@@ -63,6 +65,7 @@ Examples:
 @goal_tolerance_option
 @clearance_option
 @spacing_option
+@fail_on_option
 @click.option("-o", "--output", "outdir", type=click.Path(file_okay=False, path_type=str),
               default="out", show_default=True,
               help="Folder for paths.csv and summary.csv.")
@@ -73,12 +76,14 @@ Examples:
 @quiet_option
 @debug_option
 def command(potential_path, scenario, start_args, starts_file, method, robot_radius,
-            goal_tolerance, clearance, spacing, outdir, overlay, max_memory, as_json, quiet):
+            goal_tolerance, clearance, spacing, fail_on, outdir, overlay, max_memory, as_json,
+            quiet):
     """Trace a path from every start down a saved potential, without solving again.
 
     Starts come from --start, --starts and the scenario's robots and starts.
     Exit 0 when every path reached its goal, 3 when some did not (summary.csv
-    says why: unreachable, start_blocked, stuck, no_feasible_pose).
+    says why: unreachable, start_blocked, off_map, stuck, no_feasible_pose;
+    --fail-on chooses which of them give exit 3).
 
     A goal (the scenario's, a robot's own, a goal column of --starts), a shape,
     source model, frame or goal tolerance the potential was not solved for is
@@ -111,5 +116,5 @@ def command(potential_path, scenario, start_args, starts_file, method, robot_rad
     # all of paths.csv, summary.csv and the overlay, or none; stdout first (see run)
     with output_batch():
         rows, outputs = write_plan_files(out, paths, solution, frame, overlay)
-        return PlanReport(paths, planner, frame, rows, outputs).emit(as_json=as_json,
-                                                                      quiet=quiet, t0=t0)
+        return PlanReport(paths, planner, frame, rows, outputs, fail_on=fail_on).emit(
+            as_json=as_json, quiet=quiet, t0=t0)

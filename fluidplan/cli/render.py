@@ -181,7 +181,7 @@ def command(potential_path, paths_file, output, layers, scale, color_scale, lege
             save_svg(drawn.text, output)
         else:
             save_png(drawn.image, output)
-        _report(drawn, fmt, traces, warnings, output, paths_file, as_json=as_json,
+        _report(drawn, fmt, traces, warnings, output, paths_file, frame, as_json=as_json,
                 quiet=quiet)
     return 0
 
@@ -194,13 +194,15 @@ def _size(drawn, fmt) -> tuple[int, int]:
     return drawn.image.size
 
 
-def _report(drawn, fmt, traces, warnings, output, paths_file, *, as_json, quiet) -> None:
+def _report(drawn, fmt, traces, warnings, output, paths_file, frame, *, as_json,
+            quiet) -> None:
     width, height = _size(drawn, fmt)
     if not quiet:
         for w in warnings:
             warn(w)
     if as_json:
-        doc = {"output": str(output), "format": fmt, "width": width, "height": height,
+        doc = {"output": str(output), "frame": frame.kind, "format": fmt, "width": width,
+               "height": height,
                "scale": drawn.scale, "layers": list(drawn.layers),
                "crop": drawn.box.as_list(), "legend": drawn.legend, "paths": len(traces),
                "warnings": warnings}

@@ -323,6 +323,13 @@ def test_json_of_a_world_frame_batch_says_radians(cli, room, tmp_path):
     doc = load(out / "batch.json")
     assert doc["frame"] == "mixed" and doc["angle_unit"] == "mixed"
     assert [e["angle_unit"] for e in doc["scenarios"]] == ["radians", "degrees"]
+    # and render's document of the world-frame potential
+    r = cli("render", out / "ros" / "potential.npz", "-o", tmp_path / "r.png", "--json")
+    assert r.code == 0, r.err
+    doc = json.loads(r.out)
+    assert doc["frame"] == "world" and doc["angle_unit"] == "radians"
+    r = cli("render", out / "a" / "potential.npz", "-o", tmp_path / "a.png", "--json")
+    assert json.loads(r.out)["angle_unit"] == "degrees"
 
 
 def test_solve_and_check_json_give_the_schema_and_angle_unit(cli, room, scenarios, tmp_path):

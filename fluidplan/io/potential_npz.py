@@ -42,7 +42,7 @@ import numpy as np
 from numpy.lib import format as npformat
 
 from .. import __version__
-from ..core.grid import Frame, OccupancyGrid, is_union_of_regions
+from ..core.grid import Frame, OccupancyGrid, cell_of, is_union_of_regions
 from ..core.potential import Potential
 from ..core.problem import SOURCE_MODELS, Endpoint
 from ..core.shapes.cspace import CspaceTables
@@ -74,9 +74,13 @@ _MAP_SIZED = ("cfree", "phi")
 
 
 def _endpoint_json(e: Endpoint, frame: Frame) -> dict:
+    """An endpoint as meta keeps it: frame ``x, y``, its cell ``col, row``, and the exact
+    grid point ``grid_x, grid_y`` (a goal asked off its cell's centre is reported as
+    asked by a reuse of the file, as by the run that solved it)."""
     x, y = frame.from_grid(e.x, e.y)
     r, c = e.cell
-    return {"x": float(x), "y": float(y), "col": c, "row": r, "rate": e.rate}
+    return {"x": float(x), "y": float(y), "col": c, "row": r, "rate": e.rate,
+            "grid_x": float(e.x), "grid_y": float(e.y)}
 
 
 def potential_meta(pot: Potential, *, map_path=None, extra: dict | None = None,
@@ -793,4 +797,11 @@ def _point_potential(path: Path, meta: dict, phi_member: _Member, free, state, m
 
 
 def _endpoint_from(e: dict) -> Endpoint:
+    """The endpoint of a checked meta entry: at its exact grid point when the file has it
+    (and it lies in the entry's cell), else at the cell's centre (files before it)."""
+    gx, gy = e.get("grid_x"), e.get("grid_y")
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+           for v in (gx, gy)) and cell_of(float(gx), float(gy)) == (int(e["row"]),
+                                                                    int(e["col"])):
+        return Endpoint(float(gx), float(gy), float(e["rate"]))
     return Endpoint(float(e["col"]), float(e["row"]), float(e["rate"]))

@@ -136,3 +136,22 @@ def test_a_goal_heading_the_robot_cannot_turn_to_says_so(cli, tmp_path):
     assert angle_diff(along[-1]["theta"], 3.1416) <= 1e-6
     assert math.hypot(along[-1]["x"] - 2.5, along[-1]["y"] + 0.25) <= 0.036
     assert collisions(free, along, 12, 4) == []
+
+
+def test_a_reused_potential_reports_the_goal_as_asked(cli, tmp_path):
+    """A goal off its cell's centre (1.52, 0.51 m on 5 cm cells) is reported as asked by
+    plan --reuse, as by run: the file keeps the exact point, not only its cell."""
+    import json
+
+    m = ros_map(tmp_path, room())
+    pot = tmp_path / "p.npz"
+    assert cli("solve", m, "--goal", "1.52,0.51", "-o", pot, "-q").code == 0
+    r = cli("plan", "--reuse", pot, "--start", "-0.5,-0.5", "-o", tmp_path / "o", "--json")
+    assert r.code == 0, r.err
+    with open(tmp_path / "o" / "summary.csv", newline="") as fh:
+        row = next(csv.DictReader(fh))
+    assert (float(row["goal_x"]), float(row["goal_y"])) == (1.52, 0.51)
+    last = rows_of(tmp_path / "o" / "paths.csv")["start1"][-1]
+    # the path ends on the goal's cell (its centre), within half a cell's diagonal
+    assert math.hypot(last["x"] - 1.52, last["y"] - 0.51) <= 0.05 * math.sqrt(0.5) + 1e-9
+    assert json.loads(r.out)["paths"][0]["goal_x"] == 1.52

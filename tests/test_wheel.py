@@ -9,6 +9,7 @@ cache); the installed package takes its dependencies from this interpreter's env
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -73,6 +74,17 @@ def test_the_cli_runs_a_bundled_scenario(installed):
     assert r.returncode == 0, r.stderr
     assert {p.name for p in (work / "out").iterdir()} >= {"paths.csv", "summary.csv",
                                                           "potential.npz"}
+    # the ROS scenario in a batch of a spawned process pool (its workers import the wheel's
+    # fluidplan), then an animation and an SVG of it
+    r = _run([exe, "batch", "configs/ros.yaml", "configs/demo.yaml", "-o", "b", "--jobs", "2",
+              "-q"], cwd=work)
+    assert r.returncode == 0, r.stderr
+    doc = json.loads((work / "b" / "batch.json").read_text())
+    assert [e["exit_code"] for e in doc["scenarios"]] == [0, 0]
+    for fmt in ("gif", "svg"):
+        r = _run([exe, "render", "b/ros/potential.npz", "--paths", "b/ros/paths.csv", "-s",
+                  "configs/ros.yaml", "-o", f"ros.{fmt}", "-q"], cwd=work)
+        assert r.returncode == 0 and (work / f"ros.{fmt}").stat().st_size > 1000, r.stderr
 
 
 def test_checkout_data_is_asked_for_not_written_into_site_packages(installed):

@@ -114,13 +114,9 @@ def with_goal_yaws(solution: Solution, yaws) -> Solution:
     grid) kept on that goal's solution, so that ``potential.npz`` holds it."""
     if not yaws:
         return solution
-    sols = []
-    for sol in solution.by_goal:
-        theta = sol.goal_theta
-        for g, t in yaws:
-            if solution.for_goal(g) is sol:
-                theta = t
-        sols.append(replace(sol, goal_theta=theta, alternates=()))
+    asked = {id(solution.for_goal(g)): t for g, t in yaws}
+    sols = [replace(sol, goal_theta=asked.get(id(sol), sol.goal_theta), alternates=())
+            for sol in solution.by_goal]
     return replace(sols[0], alternates=tuple(sols[1:]))
 
 

@@ -67,7 +67,7 @@ def plan_robots(solution: Solution, robots, planner: PlannerOptions, speed: Spee
                          f"solve {how} -o {out}", path=potential_path) from None
 
 
-def drawn(solution: Solution):
+def picture_of(solution: Solution):
     """What a picture of ``solution`` draws: its (first goal's) potential over the map as
     loaded, with the marker of every goal solved."""
     from ..overlay import on_map
@@ -88,7 +88,7 @@ def write_plan_files(outdir: Path, paths, solution: Solution, frame, overlay=Non
         from ..io.images import save_png
         from ..overlay import render_overlay
 
-        save_png(render_overlay(drawn(solution), paths).image, overlay)
+        save_png(render_overlay(picture_of(solution), paths).image, overlay)
         outputs["overlay"] = str(overlay)
     return rows, outputs
 

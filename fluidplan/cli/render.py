@@ -16,7 +16,7 @@ from ..overlay.animate import DEFAULT_FPS, DEFAULT_FRAMES, GIF_LAYERS, MAX_FPS, 
 from .console import emit_json, result, warn
 from .inputs import refuse_overwrite_inputs, solution_and_scenario
 from .options import _special_file, debug_option, json_option, quiet_option, scenario_option
-from .planning import drawn as picture_of
+from .planning import picture_of
 
 EPILOG = f"""\b
 Examples:

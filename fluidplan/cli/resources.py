@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..core.grid import cell_of
 from ..core.potential import estimate_solve_bytes
 from ..core.problem import Problem
 from ..errors import ResourceError
@@ -18,9 +17,9 @@ def kept_goal_bytes(problem: Problem, goals=()) -> int:
     """What every goal but the first keeps once solved: one float64 potential per cell for
     the points and one per robot shape (the hierarchy and the solve's work arrays are
     shared, one goal at a time).  Goals are told apart by cell, as the solver does."""
-    cells = {(int(math.floor(x)), int(math.floor(y)))
+    cells = {cell_of(x, y)
              for x, y in [*goals, *(r.goal for r in problem.robots if r.goal is not None)]}
-    cells -= {(int(math.floor(s.x)), int(math.floor(s.y))) for s in problem.sinks}
+    cells -= {s.cell for s in problem.sinks}
     shapes = {r.shape.key for r in problem.robots if r.shape is not None}
     return len(cells) * 8 * problem.grid.free.size * (1 + len(shapes))
 

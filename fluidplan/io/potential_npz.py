@@ -654,10 +654,8 @@ def _goal_yaw(path, meta: dict, j: int, frame: Frame) -> float | None:
     goals = _goals_meta(path, meta)
     if not goals or goals[j].get("yaw") is None:
         return None
-    v = goals[j]["yaw"]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise _fail(path, f"meta.goals[{j}].yaw must be a finite number or absent")
-    return float(frame.theta_to_grid(v))
+    _meta_number(path, goals[j], "yaw", where=f"meta.goals[{j}]")
+    return float(frame.theta_to_grid(goals[j]["yaw"]))
 
 
 def _tolerance(path, meta: dict, frame: Frame) -> float:

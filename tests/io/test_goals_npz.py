@@ -63,6 +63,8 @@ def test_every_goal_comes_back_with_its_shapes(saved):
      "is there"),
     ("stray", lambda a, m: a.__setitem__("goal7_phi", a["goal1_phi"]), "belongs to no goal"),
     ("not-a-list", lambda a, m: m.__setitem__("goals", {}), "meta.goals must be"),
+    ("yaw-not-a-number", lambda a, m: m["goals"][1].__setitem__("yaw", "north"),
+     r"meta.goals\[1\].yaw must be a finite number"),
 ])
 def test_tampered_goal_members_are_refused(saved, tmp_path, name, change, text):
     _, path = saved

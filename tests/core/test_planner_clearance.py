@@ -342,3 +342,30 @@ def test_a_disc_passes_a_slot_as_wide_as_it_or_wider_and_no_narrower(gap, lo, th
     xs, ys = _written(p)
     assert check_path(free, xs, ys) == []
     assert path_clearance(free, xs, ys) >= radius - TOUCH
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 10_000), radius=st.sampled_from([0.2, 0.25, 0.3]))
+def test_a_disc_in_a_one_wide_maze_wraps_every_corner_near_the_optimum(seed, radius):
+    # a 1-wide maze leaves a disc of radius r a channel 1 - 2r wide and bends it at every
+    # wall corner: the taut path is tangents and arcs of radius r round the corners.  One
+    # vertex per corner only circumscribes the arc and fixes the wrong tangents (1.1-1.5%
+    # longer, issue 12's maze1 row); against the exact optimum at that clearance (the
+    # bench's visibility oracle, its lower bound: no code shared with the planner)
+    from fluidplan.bench.oracles.visibility import VisibilityOracle
+
+    free = gallery.FAMILIES["maze1"](21, 21, seed)
+    rows, cols = gallery.random_free_cells(free, 4, seed=seed)
+    goal = (int(rows[0]), int(cols[0]))
+    starts = [(float(c), float(r)) for r, c in zip(rows[1:], cols[1:], strict=True)]
+    oracle = VisibilityOracle(free, radius, arc_segments=24)
+    sol = solved_on(free, goal, robot_radius=radius)
+    for start, p in zip(starts, plan(sol, robots_at(starts),
+                                     planner=PlannerOptions(clearance=0.0)), strict=True):
+        best = oracle.query(start, (float(goal[1]), float(goal[0])))
+        assert best.reachable
+        assert p.status is Status.REACHED, p.reason
+        xs, ys = _written(p)
+        assert check_path(free, xs, ys) == []
+        assert path_clearance(free, xs, ys) >= radius
+        assert best.lower - 1e-9 <= path_length(xs, ys) <= 1.003 * best.lower

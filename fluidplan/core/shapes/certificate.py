@@ -111,6 +111,8 @@ class DiscCertificate:
                 ox.append(px[i])
                 oy.append(py[i])
                 oth.append(float(h))
+            else:                                    # the same heading, to the last bit
+                h = oth[-1]
             ox.append(px[i + 1])
             oy.append(py[i + 1])
             oth.append(float(h))

@@ -139,7 +139,9 @@ def tighten(obstacles: BlockedFeatures, xs: list[np.ndarray], ys: list[np.ndarra
         cat = _relax(obstacles, keep, cat, pid, need)
         cat, pid, need = _remove(obstacles, keep, cat, pid, need)
         if keep is not None:
-            cat, pid, need = _round_corners(obstacles, keep, cat, pid, need)
+            cat, pid, need, arc = _wrap_corners(obstacles, keep, cat, pid, need)
+            cat, pid, need = _round_corners(obstacles, keep, cat, pid, need, arc)
+            cat, pid, need = _drop_repeats(cat, pid, need)
     bounds = np.concatenate([[0], np.cumsum(np.bincount(pid, minlength=len(parts)))])
     return ([cat[bounds[i]:bounds[i + 1], 0].copy() for i in range(len(parts))],
             [cat[bounds[i]:bounds[i + 1], 1].copy() for i in range(len(parts))])
@@ -313,7 +315,7 @@ _ROUND_MIN_CLEARANCE = 0.05
 _ROUND_COS = float(np.cos(np.radians(177.0)))
 
 
-def _round_corners(obstacles, keep, cat, pid, need):
+def _round_corners(obstacles, keep, cat, pid, need, skip=None):
     """Cut each corner that keeps a clearance ``c`` by the longest valid chamfer, in rounds.
 
     A path kept ``c`` from a wall corner is taut along an arc of radius ``c``
@@ -326,11 +328,13 @@ def _round_corners(obstacles, keep, cat, pid, need):
     90 degree turn.  Only turns of more than 3 degrees are cut.  The new vertices
     lie on valid segments and each chamfer is tested exactly: the path stays valid.
     At a corner of a tight segment (:class:`Keep`) the new vertices are rounded to
-    paths.csv's lattice and the three segments they make are tested instead.
+    paths.csv's lattice and the three segments they make are tested instead.  Vertices
+    in ``skip`` (on an arc :func:`_wrap_corners` drew) are left as they are.
     """
+    skip = np.zeros(cat.shape[0], dtype=bool) if skip is None else skip
     for _ in range(_ROUND_ROUNDS):
         first, last, _local = _ends(pid)
-        v = np.flatnonzero(~first & ~last)
+        v = np.flatnonzero(~first & ~last & ~skip)
         if v.size == 0:
             break
         want = np.minimum(need[v - 1], need[v])
@@ -373,8 +377,22 @@ def _round_corners(obstacles, keep, cat, pid, need):
         new_cat[at[v] + 1] = q2
         new_need[at[v]] = want
         new_need[at[v] + 1] = need[v]
-        cat, pid, need = new_cat, new_pid, new_need
+        cat, pid, need, skip = new_cat, new_pid, new_need, np.repeat(skip, reps)
     return cat, pid, need
+
+
+def _drop_repeats(cat, pid, need):
+    """Remove every vertex equal to the one before it on its path (a segment of length 0,
+    as chamfers meeting in the middle leave); what the next segment keeps stays."""
+    rep = np.zeros(cat.shape[0], dtype=bool)
+    rep[1:] = (pid[1:] == pid[:-1]) & (cat[1:] == cat[:-1]).all(axis=1)
+    if not rep.any():
+        return cat, pid, need
+    i = np.flatnonzero(rep)
+    need = need.copy()
+    need[i - 1] = need[i]          # i - 1 now starts the segment i started
+    kept = ~rep
+    return cat[kept], pid[kept], need[kept]
 
 
 def _chamfer(obstacles, keep, p, ua, ub, s, want, pin, ends, check: bool = True):
@@ -398,6 +416,256 @@ def _chamfer(obstacles, keep, p, ua, ub, s, want, pin, ends, check: bool = True)
                        np.concatenate([want[k], need_a[k], need_b[k]])
                        ).reshape(3, -1).all(axis=0)
     return q1, q2, ok
+
+
+#: Corner wrapping: the most an arc's straight piece turns by (radians: the circumscribed
+#: polygon's extra length is about ``r theta step² / 12``, 0.1% of ``r theta`` at 10 deg),
+#: the rounds of reverting the corners whose pieces failed, and how far (cells, beyond the
+#: clearance its segments keep) a wall corner may lie from a vertex's segments and still be
+#: the corner the vertex bends at.
+_WRAP_STEP = float(np.radians(10.0))
+_WRAP_ROUNDS = 8
+_WRAP_SLACK = 0.25
+_WRAP_CANDIDATES = 6
+
+
+def _left(ux: np.ndarray, uy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The left normal of direction ``u``."""
+    return -uy, ux
+
+
+def _tangents(kx, ky, r, s, a, b):
+    """The common tangents from disc ``a`` to disc ``b`` (index arrays into the per-node
+    centre ``k``, radius ``r`` and side ``s``): the unit direction of each and whether it
+    exists.  A disc with ``s = +1`` is passed with its centre on the left (the path turns
+    left round it), ``-1`` on the right; a point has ``r = 0``.  The tangent point on a disc
+    is ``k - s r left(u)``: with ``e = s_b r_b - s_a r_a``, ``k_b - k_a = lam u + e left(u)``,
+    so ``u`` is the direction of ``k_b - k_a`` turned by ``-atan2(e, lam)``."""
+    dx, dy = kx[b] - kx[a], ky[b] - ky[a]
+    e = s[b] * r[b] - s[a] * r[a]
+    dd = dx * dx + dy * dy
+    ok = dd > e * e + 1e-12
+    lam = np.sqrt(np.where(ok, dd - e * e, 1.0))
+    ang = np.arctan2(dy, dx) - np.arctan2(e, lam)
+    return np.cos(ang), np.sin(ang), ok
+
+
+def _wrap_corners(obstacles, keep, cat, pid, need):
+    """Wrap every corner vertex round the wall corner it bends at, as a taut string does.
+
+    A path that keeps ``c`` from the walls is taut along the common tangents of
+    the discs of radius ``c`` round the convex wall corners it bends at, and
+    along arcs of those discs (a string pulled round pegs); one vertex per
+    corner can only circumscribe the arc, and chamfers (:func:`_round_corners`)
+    leave each tangent where the vertex put it.  Here each inner vertex ``V``
+    that bends at a corner ``K`` -- the convex corner on the inside of its turn
+    nearest its two segments, within their clearance plus :data:`_WRAP_SLACK`
+    -- becomes the disc of radius ``r`` round ``K`` (``r`` the larger clearance
+    its two segments keep), every other vertex a disc of radius 0.  The path is
+    then the tangents between consecutive discs (outer where both turn the same
+    way, inner otherwise) and, round each disc, its arc drawn as a circumscribed
+    polygon of pieces turning at most :data:`_WRAP_STEP`, which keeps ``r`` from
+    ``K`` (its corners are the vertices; the tangent points lie on the lines
+    between).  A disc the path would turn the wrong way round is not bent at and
+    goes; a piece that fails the exact check sends the corners at its ends back
+    to their vertices (the vertices skipped between them come back), in rounds.
+    A path whose pieces still fail, or that would not be shorter, stays as it
+    was.  Every piece kept was checked (:func:`_valid`): the path stays valid.
+    Paths with a tight segment (:class:`Keep`) are left as they are.
+
+    Returns ``(cat, pid, need, arc)``: the new vertices, their paths, what each
+    segment keeps, and which vertices lie on a wrapped arc.
+    """
+    nv = cat.shape[0]
+    first, last, _local = _ends(pid)
+    arc0 = np.zeros(nv, dtype=bool)
+    v = np.flatnonzero(~first & ~last)
+    if v.size == 0:
+        return cat, pid, need, arc0
+    npaths = int(pid[-1]) + 1
+    tight_path = np.zeros(npaths, dtype=bool)
+    tight = _tight(keep, need) & ~last
+    if tight.any():
+        tight_path[pid[tight]] = True
+    want = np.maximum(need[v - 1], need[v])
+    px, py = cat[:, 0], cat[:, 1]
+    ax, ay = px[v] - px[v - 1], py[v] - py[v - 1]
+    bx, by = px[v + 1] - px[v], py[v + 1] - py[v]
+    turn = np.arctan2(ax * by - ay * bx, ax * bx + ay * by)
+    ok = ((want > _ROUND_MIN_CLEARANCE) & (np.abs(turn) > np.radians(3.0))
+          & ~tight_path[pid[v]])
+    v, want, turn = v[ok], want[ok], turn[ok]
+    kx, ky = px.copy(), py.copy()                 # every node a disc of radius 0 at first
+    r = np.zeros(nv)
+    s = np.zeros(nv)
+    if v.size:
+        side = np.sign(turn)
+        reach = want / np.maximum(np.cos(0.5 * np.abs(turn)), 0.2) + _WRAP_SLACK + 1.0
+        cx, cy, ox, oy = keep.cmap.convex_corners(px[v], py[v], float(reach.max()),
+                                                  _WRAP_CANDIDATES)
+        best = np.full(v.size, np.inf)
+        pick = np.full(v.size, -1)
+        for j in range(cx.shape[1]):
+            qx, qy = cx[:, j], cy[:, j]
+            d = np.minimum(_seg_dist(qx, qy, px[v - 1], py[v - 1], px[v], py[v]),
+                           _seg_dist(qx, qy, px[v], py[v], px[v + 1], py[v + 1]))
+            inside = ((side * _cross(px[v] - px[v - 1], py[v] - py[v - 1],
+                                     qx - px[v - 1], qy - py[v - 1]) > 0)
+                      & (side * _cross(px[v + 1] - px[v], py[v + 1] - py[v],
+                                       qx - px[v], qy - py[v]) > 0)
+                      & ((px[v] - qx) * ox[:, j] + (py[v] - qy) * oy[:, j] > 0))
+            slack = d - want
+            good = np.isfinite(d) & inside & (slack <= _WRAP_SLACK) & (slack < best)
+            best = np.where(good, slack, best)
+            pick = np.where(good, j, pick)
+        has = pick >= 0
+        v, side, want, pick = v[has], side[has], want[has], pick[has]
+        kx[v] = cx[has, pick]
+        ky[v] = cy[has, pick]
+        r[v] = want * (1.0 + 1e-9) + 1e-9
+        s[v] = side
+    if not (r > 0).any():
+        return cat, pid, need, arc0
+    active = np.ones(nv, dtype=bool)
+    # consecutive vertices bending at the same corner the same way are one disc
+    same = np.zeros(nv, dtype=bool)
+    same[1:] = ((r[1:] > 0) & (r[:-1] > 0) & (kx[1:] == kx[:-1]) & (ky[1:] == ky[:-1])
+                & (s[1:] == s[:-1]) & (pid[1:] == pid[:-1]))
+    active[same] = False
+    r[same] = np.maximum(r[same], r[np.flatnonzero(same) - 1])
+    orig_len = np.bincount(pid[:-1][~last[:-1]],
+                           weights=np.hypot(*np.diff(cat, axis=0)[~last[:-1]].T),
+                           minlength=npaths)
+    failed_path = tight_path.copy()
+    for _round in range(_WRAP_ROUNDS):
+        out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
+        q, qpid, qneed, qarc, bad_nodes, bad_pairs = out
+        if not bad_nodes.size and not bad_pairs:
+            break
+        for a, b in bad_pairs:                    # both ends back to points, skipped ones back
+            active[a:b + 1] = True
+            r[a:b + 1] = 0.0
+            s[a:b + 1] = 0.0
+            kx[a:b + 1], ky[a:b + 1] = px[a:b + 1], py[a:b + 1]
+        r[bad_nodes] = 0.0
+        s[bad_nodes] = 0.0
+        kx[bad_nodes], ky[bad_nodes] = px[bad_nodes], py[bad_nodes]
+    else:
+        out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
+        if out[4].size or out[5]:
+            bad = np.unique(np.concatenate([pid[out[4]], pid[[a for a, _b in out[5]]]])
+                            ).astype(np.int64)
+            failed_path[bad] = True
+            out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
+    q, qpid, qneed, qarc, _bad_nodes, _bad_pairs = out
+    # a path that would not be shorter stays as it was
+    qlast = np.concatenate([qpid[1:] != qpid[:-1], [True]])
+    new_len = np.bincount(qpid[:-1][~qlast[:-1]],
+                          weights=np.hypot(*np.diff(q, axis=0)[~qlast[:-1]].T),
+                          minlength=npaths)
+    worse = (new_len > orig_len + 1e-9) & ~failed_path
+    if worse.any():
+        failed_path |= worse
+        q, qpid, qneed, qarc, _bn, _bp = _wrap_build(keep, cat, pid, need, active, kx, ky, r,
+                                                     s, failed_path, check=False)
+    return q, qpid, qneed, qarc
+
+
+def _cross(ax, ay, bx, by):
+    return ax * by - ay * bx
+
+
+def _seg_dist(qx, qy, ax, ay, bx, by):
+    """Distance from points ``q`` to segments ``a -> b`` (NaN where ``q`` is NaN)."""
+    dx, dy = bx - ax, by - ay
+    ll = dx * dx + dy * dy
+    t = np.clip(((qx - ax) * dx + (qy - ay) * dy) / np.where(ll > 0, ll, 1.0), 0.0, 1.0)
+    return np.hypot(ax + t * dx - qx, ay + t * dy - qy)
+
+
+def _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path, check=True):
+    """The wrapped paths for the current discs (see :func:`_wrap_corners`): ``None`` when
+    nothing changes; else ``(q, qpid, qneed, qarc, bad_nodes, bad_pairs)``, the vertices,
+    their paths, what each segment keeps, which lie on arcs, and (``check``) the discs whose
+    arc failed or was bent the wrong way, and the ``(a, b)`` nodes of failed tangents.  The
+    nodes of a path in ``failed_path`` are its own vertices, as they were."""
+    nv = cat.shape[0]
+    keep_path = failed_path[pid]
+    act = active | keep_path
+    rr = np.where(keep_path, 0.0, r)
+    ss = np.where(keep_path, 0.0, s)
+    kxx = np.where(keep_path, cat[:, 0], kx)
+    kyy = np.where(keep_path, cat[:, 1], ky)
+    for _ in range(nv):                           # drop the discs bent the wrong way round
+        nodes = np.flatnonzero(act)
+        a, b = nodes[:-1], nodes[1:]
+        pair_ok = pid[a] == pid[b]
+        ux, uy, exists = _tangents(kxx, kyy, rr, ss, a, b)
+        exists |= (rr[a] == 0) & (rr[b] == 0)     # two points: a segment, maybe of length 0
+        inner = np.flatnonzero(pair_ok[:-1] & pair_ok[1:]) + 1   # node index with in and out
+        theta = np.arctan2(_cross(ux[inner - 1], uy[inner - 1], ux[inner], uy[inner]),
+                           ux[inner - 1] * ux[inner] + uy[inner - 1] * uy[inner])
+        n_in = nodes[inner]
+        disc = rr[n_in] > 0
+        wrong = disc & ((ss[n_in] * theta <= 1e-12)
+                        | ~exists[inner - 1] | ~exists[inner])
+        if not wrong.any():
+            break
+        gone = n_in[wrong]
+        # of two neighbouring wrong discs drop one at a time (each changes the other's tangent)
+        act[gone[::2]] = False
+    # per node: its output vertices -- a disc's m corners of the circumscribed polygon (its
+    # tangent points lie on the straight lines in and out), a point itself
+    m = np.zeros(nodes.size, dtype=np.int64)
+    th = np.zeros(nodes.size)
+    th[inner] = theta
+    is_disc = rr[nodes] > 0
+    m[is_disc] = np.maximum(np.ceil(np.abs(th[is_disc]) / _WRAP_STEP - 1e-9), 1)
+    count = np.where(is_disc, m, 1)
+    total = int(count.sum())
+    owner = np.repeat(np.arange(nodes.size), count)
+    k = np.arange(total) - np.repeat(np.cumsum(count) - count, count)   # place in its node
+    node = nodes[owner]
+    on_disc = is_disc[owner]
+    cxn, cyn, rn, sn = kxx[node], kyy[node], rr[node], ss[node]
+    # the arrival direction (pair owner - 1) and the radial angle at the arrival point
+    # k - s r left(u_in); the corners at the middles of m equal steps of the turn
+    npairs = a.size
+    uin = np.clip(owner - 1, 0, max(npairs - 1, 0))
+    lin_x, lin_y = _left(ux[uin], uy[uin])
+    phi_a = np.arctan2(-sn * lin_y, -sn * lin_x)
+    step = th[owner] / np.maximum(m[owner], 1)
+    ring = rn / np.cos(0.5 * np.abs(step))
+    qx = np.where(on_disc, cxn + ring * np.cos(phi_a + (k + 0.5) * step), cxn)
+    qy = np.where(on_disc, cyn + ring * np.sin(phi_a + (k + 0.5) * step), cyn)
+    q = np.stack([qx, qy], axis=1)
+    qpid = pid[node]
+    qarc = on_disc & ~keep_path[node]
+    # what the segment from each vertex keeps: along an arc the lesser of its node's two
+    # segments; from a node's last vertex to the next node's first (a tangent, with the ends
+    # of the arcs it joins) also the least of the original segments it replaces
+    lo = nodes[:-1]
+    seg_need = np.minimum.reduceat(need[:-1], lo) if lo.size else np.zeros(0)
+    arc_need = np.where(is_disc, np.minimum(need[np.maximum(nodes - 1, 0)], need[nodes]),
+                        np.inf)
+    leaves = k == count[owner] - 1                   # this vertex starts a tangent
+    out = np.clip(owner, 0, max(npairs - 1, 0))
+    nxt = np.clip(owner + 1, 0, nodes.size - 1)
+    tangent_need = np.minimum(np.minimum(seg_need[out], arc_need[owner]), arc_need[nxt]) \
+        if npairs else np.zeros(total)
+    qneed = np.where(leaves, tangent_need, arc_need[owner])
+    qlast = np.concatenate([qpid[1:] != qpid[:-1], [True]])
+    qneed = np.where(qlast, 0.0, qneed)
+    if not check:
+        return q, qpid, qneed, qarc, np.zeros(0, dtype=np.int64), []
+    seg = np.flatnonzero(~qlast)
+    good = _valid(keep.cmap.obstacles, keep, q[seg], q[seg + 1], qneed[seg])
+    bad = seg[~good]
+    bad_arc = bad[~leaves[bad]]
+    bad_nodes = np.unique(node[bad_arc])
+    bad_tan = bad[leaves[bad]]
+    bad_pairs = sorted({(int(nodes[owner[i]]), int(nodes[owner[i] + 1])) for i in bad_tan})
+    return q, qpid, qneed, qarc, bad_nodes, bad_pairs
 
 
 #: Snapping: how far from a vertex (beyond its segments' clearance) corners are looked for,

@@ -183,6 +183,10 @@ MAX_EXPANDED = 6000              # oracle nodes closed per search, at most ...
 EXPANSION_WORK = 1e8             # ... and expanded x graph nodes at most this (~10 s)
 ORACLE_BUDGET = 30.0             # s of oracle queries per (ROS map, c)
 GRID_ORACLE_BUDGET = 10.0        # s of oracle queries per (grid map, c)
+#: An exhaustive oracle search from the goal (answering every problem the budget left out)
+#: is run when its graphs' nodes squared sum to at most this (a 128² 1-wide maze at c > 0:
+#: 5e8, ~25 s)
+FROM_GOAL_WORK = 6e8
 MIN_COMPARED = 5                 # problems a map needs in table 5 to count for a target
 CSV_TOL_M = 1e-5                 # paths.csv prints metres with 5 decimals
 
@@ -808,6 +812,41 @@ def _clr_len(ok, n, clr, lens, ratios) -> dict:
             "ratio_p95": float(np.percentile(ratios, 95)) if ratios else None}
 
 
+def _answer(oracle: VisibilityOracle, ans: dict, names, cols, rows, goal, budget,
+            exhaustive: bool) -> None:
+    """The oracle's answer for every problem of ``names`` not yet answered, in ``ans``.
+
+    A* per problem while the budget lasts (each search capped at ``ans["cap"]`` nodes).
+    With ``exhaustive``, where that leaves problems out (the budget spent, or a search
+    cut short: a maze, where A* expands most of the graph) and one exhaustive search
+    from the goal costs at most :data:`FROM_GOAL_WORK`, that search answers all of them
+    (:meth:`VisibilityOracle.from_goal`, the same optimum).
+    """
+    todo = []
+    for n, col, rw in zip(names, cols.tolist(), rows.tolist(), strict=True):
+        if n in ans["res"]:
+            continue
+        if ans["spent"] > budget:
+            ans["res"][n] = "budget"
+        else:
+            t0 = time.perf_counter()
+            ans["res"][n] = oracle.query((col, rw), goal, max_expanded=ans["cap"])
+            ans["spent"] += time.perf_counter() - t0
+        r = ans["res"][n]
+        if r == "budget" or r.info.get("gave_up"):
+            todo.append((n, col, rw))
+    work = sum(float(len(gr.x)) ** 2 for gr in oracle.graphs.values())
+    if not exhaustive or not todo or work > FROM_GOAL_WORK:
+        return
+    t0 = time.perf_counter()
+    if "table" not in ans:
+        ans["table"] = oracle.from_goal(goal)
+    for n, col, rw in todo:
+        ans["res"][n] = oracle.query_from(ans["table"], (col, rw))
+    ans["spent"] += time.perf_counter() - t0
+    ans["from_goal"] = len(todo)
+
+
 def _versus_optimum(run: MapRun, plans: dict, names, settings, budget, group, log) -> list:
     """Per setting (label, radius, clearance option, c of the reference): length / optimum."""
     m = run.m
@@ -843,14 +882,8 @@ def _versus_optimum(run: MapRun, plans: dict, names, settings, budget, group, lo
         ratios, below = [], 0
         lacking = gave_up = unbudgeted = not_reached = unreachable = 0
         gaps = []
-        for n, col, rw in zip(names, cols.tolist(), rows.tolist(), strict=True):
-            if n not in ans["res"]:
-                if ans["spent"] > budget:
-                    ans["res"][n] = "budget"
-                else:
-                    t0 = time.perf_counter()
-                    ans["res"][n] = oracles[c].query((col, rw), g, max_expanded=ans["cap"])
-                    ans["spent"] += time.perf_counter() - t0
+        _answer(oracles[c], ans, names, cols, rows, g, budget, exhaustive=group != "ROS")
+        for n in names:
             r = ans["res"][n]
             if r == "budget":
                 unbudgeted += 1
@@ -1189,9 +1222,12 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
             f"per search, fewer on large graphs: expanded x nodes <= {EXPANSION_WORK:.0e}; "
             f"queries stop after {ORACLE_BUDGET:.0f} s per ROS map and c, "
             f"{GRID_ORACLE_BUDGET:.0f} s per grid map and c; the problems are in random "
-            "order). 'below the bound': ratio < 1 - gap, i.e. a path shorter than any path "
-            "that keeps c (expected only for the soft default clearance, which yields where "
-            "the space is narrower).",
+            "order; on a grid map, what the budget leaves out is then answered by one "
+            "exhaustive search from the goal, when its graphs' nodes squared sum to at most "
+            f"{FROM_GOAL_WORK:.0e}: the same optimum, for a maze where A* expands most of "
+            "the graph anyway). 'below the bound': ratio < 1 - gap, i.e. a path shorter "
+            "than any path that keeps c (expected only for the soft default clearance, "
+            "which yields where the space is narrower).",
             f"Settings: `--clearance 0`; the default (no option); `--robot-radius r "
             f"--clearance 0` with r = {TB3_RADIUS} m (ROS) or {GRID_RADIUS:g} cell (grid "
             "maps, where the default clearance is 0), but on a map where no cell centre keeps "

@@ -222,3 +222,35 @@ def test_on_a_real_map_crop(rosmap_crop):
             assert math.dist(s, g) - 1e-12 <= r.length <= oc + 1e-9
         else:
             assert not r.reachable
+
+
+@pytest.mark.parametrize(("seed", "c"), [(0, 0.0), (1, 0.0), (2, 0.4), (3, 1.0), (4, 0.25)])
+def test_one_search_from_the_goal_answers_every_start_as_a_query_does(seed, c):
+    # from_goal + query_from (one exhaustive search, then a visibility test per start) and
+    # query (A* per start) search the same graphs: the same lengths, brackets and verdicts
+    rng = np.random.default_rng(seed)
+    free = rng.random((18, 22)) > (0.25 if c == 0 else 0.05)
+    cells = np.argwhere(free)
+    if c > 0:                                 # starts and goal that keep c
+        cells = cells[ClearanceField(free).points(cells[:, ::-1].astype(float)) >= c]
+    o = VisibilityOracle(free, c, arc_segments=4)
+    g = tuple(float(v) for v in cells[rng.integers(len(cells))][::-1])
+    table = o.from_goal(g)
+    answered = 0
+    for k in rng.integers(len(cells), size=12):
+        s = tuple(float(v) for v in cells[k][::-1])
+        a, b = o.query(s, g), o.query_from(table, s)
+        assert a.reachable == b.reachable
+        if not a.reachable:
+            continue
+        answered += 1
+        assert b.lower == pytest.approx(a.lower, rel=1e-12)
+        assert b.upper == pytest.approx(a.upper, rel=1e-12)
+        # the path it gives keeps c, as written, by the independent clearance field
+        p = b.path
+        assert p[0].tolist() == list(s) and p[-1].tolist() == list(g)
+        if c == 0:
+            assert o.valid_c0(p[:-1, 0], p[:-1, 1], p[1:, 0], p[1:, 1]).all()
+        else:
+            assert ClearanceField(free).polylines([p])[0] >= c - 1e-9
+    assert answered >= 3

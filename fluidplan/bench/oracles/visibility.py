@@ -121,6 +121,16 @@ class VisResult:
         return self.path is not None
 
 
+@dataclass
+class GoalTable:
+    """Every graph node's distance to one goal (:meth:`VisibilityOracle.from_goal`)."""
+
+    goal: tuple[float, float]
+    ok: bool
+    comp: int
+    graphs: dict = field(default_factory=dict)
+
+
 def convex_corners(free: np.ndarray):
     """Convex corners of the union of blocked squares (the outside blocked).
 
@@ -336,6 +346,72 @@ class VisibilityOracle:
                          info={"expanded_upper": nu, "expanded_lower": nl,
                                "gave_up": gave_up or self._gave_up})
 
+    def from_goal(self, g) -> GoalTable:
+        """One exhaustive search from ``g`` over each graph: every node's distance to ``g``,
+        from which :meth:`query_from` answers any start (one visibility test, no search).
+
+        A shortest path from a start ``s`` leaves it along a segment to a node ``v``
+        tangent there (or straight to ``g``), then follows the graph; so its length is the
+        least ``|s v| + d(v)`` over the nodes ``v`` that ``s`` sees, which is what
+        :meth:`query` finds with A* (the same graphs, the same validity tests).  Worth it
+        when many starts share a goal on a map where A* expands most of the graph anyway
+        (a maze).
+        """
+        g = (float(g[0]), float(g[1]))
+        table = GoalTable(g, self.start_ok(g), int(self._component_of(np.array([g[0]]),
+                                                                      np.array([g[1]]))[0]))
+        if not table.ok or table.comp == 0:
+            return table
+        self._budget = None
+        for kind in self.graphs:
+            table.graphs[kind] = self._astar(kind, g, g, table.comp, exhaust=True)
+        return table
+
+    def query_from(self, table: GoalTable, s) -> VisResult:
+        """The answer of :meth:`query` for start ``s`` and ``table``'s goal (see
+        :meth:`from_goal`)."""
+        s = (float(s[0]), float(s[1]))
+        none = VisResult(math.inf, math.inf, math.inf, None, 0, self.c == 0, self.c)
+        if not (self.start_ok(s) and table.ok):
+            none.info["reason"] = "start or goal closer than c to a blocked square"
+            return none
+        cs = int(self._component_of(np.array([s[0]]), np.array([s[1]]))[0])
+        if cs != table.comp or cs == 0:
+            none.info["reason"] = "start and goal in different free regions"
+            return none
+        out = {kind: self._from_table(kind, table.graphs[kind], s) for kind in table.graphs}
+        if self.c == 0:
+            length, path = out["exact"]
+            return VisResult(length, length, length, path, 0, True, 0.0,
+                             info={"gave_up": False})
+        (up, path_u), (lo, path_l) = out["upper"], out["lower"]
+        return VisResult(up, lo, up, path_u, 0, False, self.c, path_lower=path_l,
+                         info={"gave_up": False})
+
+    def _from_table(self, kind, tab, s):
+        gt, parent, x, y, a1x, a1y, a2x, a2y = tab
+        dx, dy = x - s[0], y - s[1]
+        d2 = dx * dx + dy * dy
+        ok = np.isfinite(gt) & ((dx * a1y - dy * a1x) * (dx * a2y - dy * a2x) >= -1e-12 * d2)
+        idx = np.flatnonzero(ok)
+        cost = gt[idx] + np.sqrt(d2[idx])
+        order = np.argsort(cost, kind="stable")
+        batch, pos = 16, 0
+        while pos < order.size:
+            w = idx[order[pos:pos + batch]]
+            good = self.valid(kind, np.full(w.size, s[0]), np.full(w.size, s[1]), x[w], y[w])
+            if good.any():
+                v = int(w[np.argmax(good)])
+                path = [v]
+                while parent[path[-1]] >= 0:
+                    path.append(int(parent[path[-1]]))
+                pts = np.concatenate([[s], np.stack([x[path], y[path]], 1)])
+                length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
+                return length, pts
+            pos += batch
+            batch = min(batch * 4, 4096)
+        return math.inf, None
+
     def _reparent(self, kind, v, x, y, gt, parent, checked, closed, tangent):
         """The best closed node that sees ``v`` (candidates checked cheapest first)."""
         cl = np.flatnonzero(closed)
@@ -361,7 +437,10 @@ class VisibilityOracle:
             pos += batch
             batch = min(batch * 4, 4096)
 
-    def _astar(self, kind, s, g, comp, bound=math.inf):
+    def _astar(self, kind, s, g, comp, bound=math.inf, exhaust=False):
+        """A* from ``s`` to ``g``; with ``exhaust``, Dijkstra from ``s`` over the whole
+        component instead, returning every node's distance and parent and the node arrays
+        (:meth:`from_goal`)."""
         gr = self.graphs[kind]
         sel = gr.comp == comp
         if math.isfinite(bound):
@@ -373,7 +452,7 @@ class VisibilityOracle:
         a2 = np.concatenate([gr.a2[sel], np.zeros((2, 2))])
         n = len(x)
         si, gi = n - 2, n - 1
-        h = np.hypot(x - g[0], y - g[1])
+        h = np.zeros(n) if exhaust else np.hypot(x - g[0], y - g[1])
         gt = np.full(n, np.inf)       # tentative cost
         parent = np.full(n, -1, np.intp)
         checked = np.zeros(n, bool)   # is (parent, node) known valid?
@@ -410,7 +489,7 @@ class VisibilityOracle:
             open_f[v] = np.inf
             closed[v] = True
             expanded += 1
-            if v == gi:
+            if v == gi and not exhaust:
                 break
             if budget is not None and expanded >= budget:
                 self._gave_up = True
@@ -437,6 +516,9 @@ class VisibilityOracle:
             gt[idx] = cand[idx]
             parent[idx] = v
             open_f[idx] = cand[idx] + h[idx]
+        if exhaust:
+            gt = np.where(closed, gt, np.inf)
+            return gt, np.where(closed, parent, -1), x, y, a1x, a1y, a2x, a2y
         if not closed[gi]:
             return math.inf, None, expanded
         path = [gi]

@@ -29,19 +29,14 @@ import math
 from collections.abc import Iterable
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .core.clearance import ClearanceMap
 from .core.grid import Frame
 from .core.path import PlannedPath, Status
-from .core.planner import MissingShapeError, Planner
 from .core.potential import Potential, estimate_solve_bytes, source_term
 from .core.problem import Endpoint, PlannerOptions, Problem, Robot, SolverOptions, SpeedOptions
-from .core.shapes.certificate import DiscCertificate
-from .core.shapes.cspace import ConfigurationSpace
-from .core.shapes.motion import ShapeMotionPlanner
-from .core.shapes.search import goal_distance
 from .core.shapes.shape import Shape
 from .core.solution import Solution as _CoreSolution
 from .core.solution import snap_goal
@@ -52,6 +47,9 @@ from .io.potential_npz import load_solution as _load_solution
 from .io.potential_npz import save_solution
 from .io.scenario import Scenario, check_point_on_map, load_scenario
 from .results import MapPath, _frame_like, paths_frame
+
+if TYPE_CHECKING:                    # imported when first used: see __getattr__
+    from .core.planner import MissingShapeError, Planner
 
 #: The public API, re-exported by :mod:`fluidplan`.
 __all__ = [
@@ -65,6 +63,16 @@ __all__ = [
     "PlannedPath", "Status", "Planner", "MissingShapeError", "PlannerOptions",
     "SpeedOptions", "SolverOptions",
 ]
+
+
+def __getattr__(name: str):
+    # the planner (and scipy.ndimage, scipy.spatial under it) is imported when first used:
+    # ``fluidplan solve`` never plans, and its start-up is part of every solve it times
+    if name in ("Planner", "MissingShapeError"):
+        from .core import planner
+
+        return getattr(planner, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,6 +179,8 @@ def plan(solution: _CoreSolution, starts, *, method: str | None = None,
         options = replace(options, method=method)
     out_frame = _frame_like(solution.frame, frame)
     robots = robots_from(starts, solution.frame)
+    from .core.planner import Planner
+
     return [MapPath(p, out_frame) for p in Planner(solution, options, speed).plan(robots)]
 
 
@@ -207,6 +217,12 @@ def _shape_verdict(free, robot: Robot, goal: Endpoint, spaces: dict
     """What ``run`` will decide for a shaped robot: its configuration space and the lattice
     search, then the circumscribed-disc certificate, without the potential.  Returns the
     status, the reason (when not reached) and how it was decided."""
+    from .core.clearance import ClearanceMap
+    from .core.shapes.certificate import DiscCertificate
+    from .core.shapes.cspace import ConfigurationSpace
+    from .core.shapes.motion import ShapeMotionPlanner
+    from .core.shapes.search import goal_distance
+
     # the certificate first: one disc route per radius answers every robot of that shape,
     # and needs no configuration space; the lattice search costs a search per robot
     rc = float(robot.shape.circumradius)

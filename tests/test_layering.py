@@ -169,3 +169,28 @@ def test_the_import_resolver_sees_relative_and_function_level_imports():
     assert "fluidplan.io.images" in _internal_imports(PKG / "cli" / "planning.py")  # in a def
     assert "fluidplan.overlay.colour" in _internal_imports(PKG / "overlay" / "__init__.py")
     assert "fluidplan.core.flow" in _internal_imports(PKG / "overlay" / "layers.py")
+
+
+SOLVE_ONLY = r"""
+import sys
+import numpy as np
+import fluidplan.cli.solve
+from fluidplan.api import solve
+from fluidplan.core.grid import Frame, OccupancyGrid
+from fluidplan.core.problem import Endpoint, Problem
+free = np.ones((12, 12), bool)
+free[4:8, 5] = False
+grid = OccupancyGrid.from_free(free)
+solve(Problem(grid=grid, frame=Frame.for_grid(grid), sinks=(Endpoint(2.0, 2.0, -1.0),)))
+print(sorted(n for n in ("scipy.ndimage", "scipy.spatial", "fluidplan.core.planner",
+                         "fluidplan.core.tracing", "fluidplan.core.shapes.search")
+             if n in sys.modules))
+"""
+
+
+def test_a_point_solve_leaves_the_planner_and_scipy_ndimage_unimported():
+    # the start-up is part of every solve `fluidplan solve` times (issue 15's fixed costs):
+    # what only planning needs is imported when planning starts
+    out = subprocess.run([sys.executable, "-c", SOLVE_ONLY], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"

@@ -72,8 +72,6 @@ and its corner is within reach: the result is exact up to floating point
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
-from scipy.spatial import cKDTree
 
 from .collision import EPS, RowTables, blocked_features, segments_valid
 
@@ -93,6 +91,8 @@ _CHUNK_LENGTH = 1_000_000.0
 
 def _feature_transform(features: np.ndarray) -> np.ndarray:
     """Index of the nearest blocked lattice point of every lattice point (``int32``)."""
+    from scipy import ndimage  # here: kept off the start-up of a point solve
+
     return ndimage.distance_transform_edt(~features, return_distances=False,
                                           return_indices=True)
 
@@ -210,6 +210,8 @@ class ClearanceMap:
         # cells (i, j) and (i + 1, j + 1) is at (x, y) = (j - ½, i - ½)
         bp = np.pad(~free, 1, constant_values=True).astype(np.int8)
         ci, cj = np.nonzero(bp[:-1, :-1] + bp[:-1, 1:] + bp[1:, :-1] + bp[1:, 1:] == 1)
+        from scipy.spatial import cKDTree
+
         self._corners = (cKDTree(np.column_stack([cj - 0.5, ci - 0.5]).astype(np.float64))
                          if ci.size else None)
         # the direction from each convex corner away from its one blocked cell

@@ -32,7 +32,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from .footprint import Footprint, Lattice, inscribed_radius
 from .shape import Shape
@@ -50,6 +49,8 @@ def centre_distance(free: np.ndarray) -> np.ndarray:
     square, lies within ``[d - √2/2, d - 1/2]`` of it.
     """
     blocked = np.pad(~np.asarray(free, dtype=bool), 1, constant_values=True)
+    from scipy import ndimage
+
     return ndimage.distance_transform_edt(~blocked)[1:-1, 1:-1]
 
 

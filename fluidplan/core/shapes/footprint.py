@@ -25,7 +25,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from .shape import Shape
 
@@ -257,6 +256,8 @@ def footprint_clearance(free: np.ndarray, outline: np.ndarray, x, y, theta,
     crop = blocked[r0 + 1:r1 + 2, c0 + 1:c1 + 2]
     if not crop.any():
         return reach
+    from scipy import ndimage
+
     edt = ndimage.distance_transform_edt(~crop)
     rr = np.clip(np.floor(y + 0.5).astype(np.int64) - r0, 0, crop.shape[0] - 1)
     cc = np.clip(np.floor(x + 0.5).astype(np.int64) - c0, 0, crop.shape[1] - 1)

@@ -16,14 +16,18 @@ pyamg (in this process)
     Ruge-Stüben with the second pass and smoothed aggregation, each as a
     preconditioner for projected CG, setup + solve to the same relative
     residual (1e-10, or the float64 rounding floor fluidplan also accepts),
-    on the same graph Laplacian (``laplacian_matrix(grid_graph(free))``).
+    on the same graph Laplacian (``laplacian_matrix(grid_graph(region))``, the goal's
+    4-connected region, which is what fluidplan solves).
     Matrix assembly is not counted against pyamg.  Smoothed aggregation up to
     ``--sa-max`` (it is 2-3x slower than Ruge-Stüben everywhere here).
 scipy direct (in this process)
     SuperLU with one node pinned, up to ``--direct-max``.
 
-Sizes above 1024² run on the open map and the hard maze only by default
-(``FAMILIES_2048``), 4096² on the open map (``FAMILIES_4096``): that keeps
+Maps: the gallery's forest, rooms and 3-wide maze (seed 1), and maps the project
+did not tune on (:mod:`.heldout`: random rectangles and smoothed-noise blobs, seed
+2027, and the Willow Garage building upscaled, from 1024² up).  Sizes above 1024²
+run on the open map, the hard maze, the rectangles and the upscaled Willow only by
+default (``FAMILIES_2048``), 4096² on the open map (``FAMILIES_4096``): that keeps
 ``make bench`` within its time.
 scipy Dijkstra from the goal (in this process)
     The 8-connected no-corner-cutting graph, build + run: the NavFn-style
@@ -39,6 +43,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy import ndimage
 
 from ..core.laplacian import grid_graph, laplacian_matrix
 from ..gallery import FAMILIES
@@ -53,13 +58,20 @@ from .common import (
     save_map_png,
     workdir,
 )
+from .heldout import HELDOUT, WILLOW, heldout_map
 from .report import Column, Section, Table, Target
 
 __all__ = ["run", "SIZES", "FAMILIES_DEFAULT", "QUICK_SIZES"]
 
 SIZES = (256, 512, 1024, 2048, 4096)
 QUICK_SIZES = (48,)
-FAMILIES_DEFAULT = ("forest", "rooms", "maze3")
+#: The gallery's open map, rooms and hard maze; then maps the project did not tune on
+#: (:mod:`.heldout`: two other generators, and the Willow Garage building upscaled).
+FAMILIES_DEFAULT = ("forest", "rooms", "maze3", "clutter", "blobs", "willow-up")
+#: Every name ``--families`` takes.
+MAP_NAMES = tuple(FAMILIES) + tuple(HELDOUT)
+#: The upscaled real map runs from this side up (below it, it is hardly upscaled).
+UPSCALED_MIN = 1024
 TOL = 1e-10
 SEED = 1
 #: Above these sizes (side, cells) a method is skipped by default (time or memory).
@@ -72,7 +84,7 @@ DIRECT_MAX = 1024
 SOR_FAMILIES = ("forest", "caves")
 #: Sizes above 1024² are run on these families only by default (the open map and the hard
 #: maze; each 2048² costs about 45 s, each 4096² about a minute, on 2 cores).
-FAMILIES_2048 = ("forest", "maze3")
+FAMILIES_2048 = ("forest", "maze3", "clutter", "willow-up")
 FAMILIES_4096 = ("forest",)
 PYAMG_MAXITER = 300
 
@@ -122,6 +134,34 @@ def _baseline_rss(tmp: Path) -> float:
     return pr.max_rss_mb or 0.0
 
 
+def _startup(tmp: Path, warm_runs: int = 3) -> dict:
+    """Wall time of ``fluidplan solve`` on a tiny map: cold (the package's bytecode
+    caches removed first, as in a fresh clone before its first run) and warm (best of
+    ``warm_runs`` after it).  Nothing here is compiled beyond bytecode, so that is all
+    a cold start pays."""
+    import shutil as _shutil
+
+    import fluidplan
+
+    png = tmp / "tiny.png"
+    if not png.exists():
+        free = np.zeros((8, 8), bool)
+        free[1:-1, 1:-1] = True
+        save_map_png(png, free)
+    args = fluidplan_exe() + ["solve", str(png), "--goal", "3,3", "-o", str(tmp / "tiny.npz"),
+                              "-q"]
+    removed = 0
+    for cache in Path(fluidplan.__file__).resolve().parent.rglob("__pycache__"):
+        try:
+            _shutil.rmtree(cache)
+            removed += 1
+        except OSError:
+            pass
+    cold = run_process(args).seconds
+    warm = min(run_process(args).seconds for _ in range(warm_runs))
+    return {"cold": cold, "warm": warm, "caches_removed": removed}
+
+
 def _peer(fn, repeat: int, budget: float = 2.0) -> dict:
     try:
         res, secs, peak = measure(fn, repeat=repeat, budget=budget)
@@ -139,7 +179,7 @@ def _dijkstra(free, goal_rc):
     dist, _, tb, tr = peers.dijkstra_from(free, goal_rc)
     reached = int(np.isfinite(dist).sum())
     return {"seconds": tb + tr, "build_seconds": tb, "run_seconds": tr,
-            "reached": reached, "converged": reached == int(free.sum())}
+            "reached": reached, "converged": True}     # it finishes on any map
 
 
 def run(*, sizes=SIZES, families=FAMILIES_DEFAULT, quick: bool = False, sor_max=SOR_MAX,
@@ -154,19 +194,22 @@ def run(*, sizes=SIZES, families=FAMILIES_DEFAULT, quick: bool = False, sor_max=
     rows: list[dict] = []
     _warm_up()
     with workdir() as tmp:
+        startup = _startup(tmp, 1 if quick else 3)
+        log(f"scale: start-up: cold {startup['cold']:.2f} s, warm {startup['warm']:.2f} s")
         baseline = _baseline_rss(tmp)
         for fam in families:
-            if fam not in FAMILIES:
+            if fam not in MAP_NAMES:
                 raise ValueError(f"unknown family {fam!r}")
             for size in sizes:
                 if not quick and ((size >= 4096 and fam not in families_4096) or
-                                  (1024 < size < 4096 and fam not in families_2048)):
+                                  (1024 < size < 4096 and fam not in families_2048) or
+                                  (fam == "willow-up" and size < UPSCALED_MIN)):
                     continue
                 limits = {"sor": sor_max if fam in sor_families or quick else 0,
                           "sa": min(sa_max, peer_max), "rs": peer_max,
                           "direct": min(direct_max, peer_max)}
                 rows.extend(_one_map(fam, size, tmp, baseline, limits, log, quick))
-    sec = _section(rows, sizes, families, quick)
+    sec = _section(rows, sizes, families, quick, startup)
     sec.seconds = time.perf_counter() - t_start
     sec.extra["baseline_rss_mb"] = baseline
     return sec
@@ -186,8 +229,19 @@ def _warm_up() -> None:
     peers.dijkstra_from(free, (5, 5))
 
 
+def _free_of(fam: str, size: int) -> np.ndarray | None:
+    """A gallery family's map (seed :data:`SEED`) or a held-out one (its own seed)."""
+    if fam in FAMILIES:
+        return FAMILIES[fam](size, size, SEED)
+    return heldout_map(fam, size)
+
+
 def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
-    free = FAMILIES[fam](size, size, SEED)
+    free = _free_of(fam, size)
+    if free is None:
+        log(f"scale: {fam} {size}²: skipped (benchmarks/rosmaps/{WILLOW} is not here: it "
+            "ships with a checkout)")
+        return []
     goal = centre_cell(free)
     n = int(free.sum())
     png = tmp / f"{fam}_{size}.png"
@@ -215,7 +269,10 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
     log(f"scale: {fam} {size}² ({n:,} free cells)")
     need = [k for k in ("rs", "sa", "direct") if size <= limits[k]]
     if need:
-        g, A, b = _problem_rhs(free, goal)
+        # the peers solve what fluidplan solves: the goal's 4-connected region (on a map of
+        # several regions the whole graph's system is singular in each and inconsistent)
+        labels, _ = ndimage.label(free)
+        g, A, b = _problem_rhs(labels == labels[goal], goal)
     best = rs = None
     for _ in range(repeat):
         r = _solve_process(png, goal, tmp / "x.npz", None, baseline)
@@ -248,8 +305,9 @@ def _one_map(fam, size, tmp, baseline, limits, log, quick=False) -> list[dict]:
 # -- tables -----------------------------------------------------------------------------------
 
 def _ratio_target(rows, families, size, method, peer, quick, title, goal, *,
-                  fluidplan_time_when_peer_fails=False) -> Target | None:
-    """The target "fluidplan's whole process ≤ 0.5x ``method``" at ``size``, or ``None``."""
+                  fluidplan_time_when_peer_fails=False, limit: float = 0.5) -> Target | None:
+    """The target "fluidplan's whole process ≤ ``limit`` x ``method``" at ``size``, or
+    ``None``."""
     parts, ok_all, measured_any = [], True, False
     for fam in families:
         fp = _get(rows, fam, size, "fluidplan solve")
@@ -261,7 +319,7 @@ def _ratio_target(rows, families, size, method, peer, quick, title, goal, *,
         if other.get("converged"):
             ratio = _ratio(ps, other.get("seconds"))
             parts.append(f"{fam} {ratio:.2f}x" if ratio else f"{fam} fluidplan failed")
-            ok_all &= bool(ratio and ratio <= 0.5)
+            ok_all &= bool(ratio and ratio <= limit)
         else:
             text = f"{fam}: {peer} did not converge"
             if fluidplan_time_when_peer_fails:
@@ -309,7 +367,7 @@ def _cell_time(r, key="seconds"):
     return v
 
 
-def _section(rows, sizes, families, quick) -> Section:
+def _section(rows, sizes, families, quick, startup=None) -> Section:
     main = []
     for fam in families:
         for size in sizes:
@@ -435,6 +493,18 @@ def _section(rows, sizes, families, quick) -> Section:
                           fluidplan_time_when_peer_fails=True)
         if t is not None:
             targets.append(t)
+    for size in (1024, 2048):
+        t = _ratio_target(rows, families, size, "pyamg RS+CG", "pyamg", quick,
+                          f"solve at {size}²: whole process ≤ 0.25x pyamg RS (issue 15)",
+                          "≤ 0.25x", fluidplan_time_when_peer_fails=True, limit=0.25)
+        if t is not None:
+            targets.append(t)
+    for size in (2048, 4096):
+        t = _ratio_target(rows, families, size, "scipy dijkstra", "scipy dijkstra", quick,
+                          f"solve at {size}²: whole process ≤ one scipy Dijkstra from the "
+                          "goal (issue 15)", "≤ 1x", limit=1.0)
+        if t is not None:
+            targets.append(t)
     t = _ratio_target(rows, families, 1024, "pyamg SA+CG", "pyamg SA", quick,
                       "solve at 1024²: whole process ≤ 0.5x pyamg SA", "≤ 0.5x (issue 8)")
     if t is not None:
@@ -469,14 +539,29 @@ def _section(rows, sizes, families, quick) -> Section:
             None if quick else bool(r.get("converged")),
             "fluidplan bench scale --sizes 4096 --families forest"))
     intro = [
-        "Generated maps (`fluidplan.gallery`, seed 1), goal at the free cell nearest "
-        "the centre, distributed source (every free cell emits 1/n, the goal drains 1). "
+        "Generated maps (`fluidplan.gallery`, seed 1) and maps the project did not tune "
+        "on (`fluidplan.bench.heldout`: random rectangles 'clutter' and smoothed-noise "
+        "'blobs', seed 2027, and the Willow Garage building upscaled to the size, "
+        "'willow-up', from 1024²), goal at the free cell nearest the centre, distributed "
+        "source (every free cell emits 1/n, the goal drains 1). "
         "fluidplan runs as the user runs it, `fluidplan solve MAP.png --goal C,R -o x.npz "
         "--json`, one subprocess per measurement; the peers run in this process on the "
         "same graph Laplacian and right-hand side, to the same tolerance. To keep "
-        "`make bench` bounded, 2048² runs on forest and maze3 only, 4096² on forest only, "
+        "`make bench` bounded, 2048² runs on forest, maze3, clutter and willow-up only, "
+        "4096² on forest only, "
         "smoothed aggregation and scipy's direct solver up to 1024², pyamg up to 2048², "
         "and SOR on the open map at 256² (see `fluidplan bench scale --help` to widen).",
     ]
+    tables = [t_main, t_detail, t_growth]
+    if startup:
+        tables.append(Table(
+            "Start-up: `fluidplan solve` on an 8 x 8 map", [
+                Column("cold", "cold s", "s"), Column("warm", "warm s (best of 3)", "s")],
+            [startup], [
+                "Cold: the first run after the package's bytecode caches (__pycache__) "
+                f"were removed ({startup.get('caches_removed', 0)} folders), as in a fresh "
+                "clone; warm: the runs after it. Every 'fluidplan solve s' above includes "
+                "the warm start-up. fluidplan compiles nothing else (no JIT), so there is "
+                "no further first-run cost."]))
     return Section("scale", "Scale: solve time and memory from 256² to 4096²", intro,
-                   [t_main, t_detail, t_growth], rows, targets)
+                   tables, rows, targets)

@@ -216,11 +216,13 @@ Examples:
 @click.option("--sizes", default=None, metavar="N,...",
               help="Map sides [256,512,1024,2048,4096].")
 @click.option("--families", default=None, metavar="NAME,...",
-              help="Map families [forest,rooms,maze3]; any of rooms, forest, caves, "
-                   "warehouse, serpentine, maze1, maze3. Given explicitly, they run at "
-                   "every size.")
+              help="Maps [forest,rooms,maze3,clutter,blobs,willow-up]; any of the "
+                   "gallery's rooms, forest, caves, warehouse, serpentine, maze1, maze3, or "
+                   "the held-out clutter, blobs, willow-up (upscaled Willow Garage, from "
+                   "1024² up). Given explicitly, they run at every size.")
 @click.option("--families-2048", "fam2048", default=None, metavar="NAME,...",
-              help="Families run above 1024² [forest,maze3] (about 45 s each at 2048²).")
+              help="Maps run above 1024² [forest,maze3,clutter,willow-up] (about 45 s "
+                   "each at 2048²).")
 @click.option("--families-4096", "fam4096", default=None, metavar="NAME,...",
               help="Families run at 4096² and above [forest] (about a minute each).")
 @click.option("--sor-max", type=click.IntRange(0), default=None,
@@ -237,12 +239,11 @@ def scale_cmd(sizes, families, fam2048, fam4096, sor_max, sa_max, peer_max, dire
     """Solve time, iterations, residual and peak memory as maps grow, against pyamg,
     scipy's direct solver and scipy's Dijkstra."""
     from ..bench import scale
-    from ..gallery import FAMILIES
 
     sizes = _ints(sizes, "--sizes") or scale.SIZES
     if any(s < 8 for s in sizes):
         raise InputError("map sides must be at least 8", key="--sizes", value=sizes)
-    names = tuple(FAMILIES)
+    names = scale.MAP_NAMES
     given = _names(families, "--families", names)
     families = given or scale.FAMILIES_DEFAULT
     fam2048 = _names(fam2048, "--families-2048", names) or given or scale.FAMILIES_2048

@@ -73,7 +73,12 @@ def fmt_mb(v) -> str:
     return "—" if _bad(v) else f"{v:,.0f}"
 
 
+def fmt_pct(v) -> str:
+    return "—" if _bad(v) else f"{100 * v:.0f}%"
+
+
 FORMATS = {"s": fmt_seconds, "x": fmt_ratio, "n": fmt_num, "e": fmt_sci, "mb": fmt_mb,
+           "pct": fmt_pct,
            "str": lambda v: "—" if v is None else str(v)}
 
 

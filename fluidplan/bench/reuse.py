@@ -29,7 +29,7 @@ import numpy as np
 
 from ..api import plan, solve
 from ..core.grid import Frame, OccupancyGrid
-from ..core.problem import Endpoint, PlannerOptions, Problem
+from ..core.problem import PLANNERS, Endpoint, PlannerOptions, Problem
 from ..gallery import FAMILIES, random_free_cells
 from . import peers
 from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_map_png, workdir
@@ -90,6 +90,38 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
                      "fluidplan": t_solve + t_plan, "fluidplan_reached": reached,
                      "fluidplan_plan_mb": plan_mb})
         log(f"reuse: fluidplan K={k:,}: plan {t_plan:.2f} s ({reached:,} reached)")
+
+    # where one plan of PHASE_K starts spends its time (cProfile, cumulative per phase)
+    kp = min(PHASE_K, kmax)
+    phase_starts = list(zip(s_cols[:kp].tolist(), s_rows[:kp].tolist(), strict=True))
+    phases, t_phase = _phases(lambda: plan(sol, phase_starts, method=default))
+    log(f"reuse: phases of one plan of {kp:,} starts: {t_phase:.2f} s")
+
+    # every method on the same starts (issue 15: each at most 3x the default)
+    km = min(METHOD_K, kmax)
+    m_starts = list(zip(s_cols[:km].tolist(), s_rows[:km].tolist(), strict=True))
+    methods = []
+    for meth in PLANNERS:
+        paths, secs, _ = measure(lambda meth=meth: plan(sol, m_starts, method=meth),
+                                 memory=False)
+        methods.append({"method": meth, "K": km, "seconds": secs,
+                        "reached": sum(1 for p in paths if p.reached),
+                        "length": float(np.median([_cells_length(p) for p in paths
+                                                   if p.reached] or [np.nan]))})
+        log(f"reuse: method {meth}: {secs:.2f} s for {km} starts")
+    base = next(m for m in methods if m["method"] == default)["seconds"]
+    for m in methods:
+        m["ratio"] = m["seconds"] / base if base > 0 else None
+
+    # a second goal on the same map (issue 15: at most 0.5x the first goal's solve)
+    # (both best of 2 here, after the solve above paid the one-off imports)
+    second = (int(s_cols[-1]), int(s_rows[-1]))
+    _, t_one, _ = measure(lambda: solve(problem), repeat=2, budget=1e9, memory=False)
+    _, t_both, _ = measure(lambda: solve(problem, goals=[second]), repeat=2, budget=1e9,
+                           memory=False)
+    goals_row = {"one": t_one, "two": t_both, "further": t_both - t_one,
+                 "ratio": (t_both - t_one) / t_one if t_one > 0 else None}
+    log(f"reuse: one goal {t_one:.2f} s, two goals {t_both:.2f} s")
 
     # one Dijkstra from the goal, then K extractions
     w = free.shape[1]
@@ -182,6 +214,10 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
         b["marginal_ms"] = (b["seconds"] - a["seconds"]) / (b["K"] - a["K"]) * 1e3
     sec = _section(rows, prows, family, size, n_free, default, sp.seconds, t_build, t_run,
                    done, mean, quick)
+    sec.tables += _extra_tables(phases, t_phase, kp, methods, default, goals_row, second,
+                                size)
+    sec.targets += _extra_targets(prows, methods, default, goals_row, size, quick)
+    sec.extra.update({"phases": phases, "methods": methods, "second_goal": goals_row})
     sec.extra.update({"solve_seconds": t_solve, "solve_peak_mb": solve_mb,
                       "solve_process_seconds": sp.seconds, "astar_queries": done,
                       "astar_mean_seconds": mean, "astar_reached": a_ok,
@@ -191,6 +227,105 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
                                                 "goal": [goal[1], goal[0]]}})
     sec.seconds = time.perf_counter() - t_start
     return sec
+
+
+#: The phases of planning, as (label, module path suffix, function): each phase's time is
+#: its function's cumulative time in one profiled plan (phases nest: tighten holds relax).
+PHASES = (
+    ("route: one Dijkstra from the goal over 16 moves", "tracing/route.py", "route_successor"),
+    ("walk along the route", "tracing/walk.py", "walk_cells"),
+    ("clearance map (distance transform, corners)", "core/clearance.py", "__init__"),
+    ("centre the vertices", "tracing/tighten.py", "centre"),
+    ("tighten (all of it)", "tracing/tighten.py", "tighten"),
+    ("  remove vertices", "tracing/tighten.py", "_remove"),
+    ("  relax toward the chords (bisection)", "tracing/tighten.py", "_relax"),
+    ("    snap onto corners", "tracing/tighten.py", "_snap"),
+    ("  wrap and round corners", "tracing/tighten.py", "_wrap_corners"),
+    ("  exact segment checks (inside the above)", "core/clearance.py", "segments_clear"),
+    ("resample poses", "tracing/tighten.py", "resample"),
+    ("round as written, speed profile", "core/planner.py", "_profile_paths"),
+)
+PHASE_K = 1000
+METHOD_K = 20
+
+
+def _cells_length(p) -> float:
+    """A planned path's polyline length in cells."""
+    return float(np.hypot(np.diff(p.col), np.diff(p.row)).sum())
+
+
+def _phases(fn) -> tuple[list[dict], float]:
+    """Run ``fn`` under cProfile: each phase's cumulative seconds (see :data:`PHASES`)."""
+    import cProfile
+    import pstats
+
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.enable()
+    fn()
+    prof.disable()
+    total = time.perf_counter() - t0
+    stats = pstats.Stats(prof).stats          # {(file, line, name): (cc, nc, tt, ct, callers)}
+    out = []
+    for label, path, name in PHASES:
+        ct = sum(v[3] for (f, _line, n), v in stats.items()
+                 if n == name and f.replace("\\", "/").endswith(path))
+        out.append({"phase": label, "seconds": ct, "share": ct / total if total else None})
+    return out, total
+
+
+def _extra_tables(phases, t_phase, kp, methods, default, goals_row, second, size):
+    t_ph = Table(f"Where planning spends its time: one `api.plan` of {kp:,} starts "
+                 f"({size}², method {default}, {t_phase:.1f} s under cProfile)", [
+                     Column("phase", "phase", "str", "left"), Column("seconds", "s", "s"),
+                     Column("share", "share", "pct")], phases, [
+                     "Cumulative time of each phase's function in one profiled run "
+                     "(profiling adds ~10-20%); indented phases are inside the one above "
+                     "them, and the exact segment checks are inside remove, relax, snap and "
+                     "wrap."])
+    t_m = Table(f"Every method on the same {methods[0]['K']} starts ({size}²)", [
+        Column("method", "method", "str", "left"), Column("seconds", "plan s", "s"),
+        Column("ratio", f"÷ {default}", "x"), Column("reached", "reached"),
+        Column("length", "median length (cells)")], methods, [
+        "`api.plan(solution, starts, method=M)` in this process, the same solution; one run "
+        "each. The default routes over all moves and pulls paths taut; the descents follow "
+        "φ (SFM Eq. (20)-(23), FDC, streamline: the seed's §4-5)."])
+    t_g = Table("A second goal on the same map", [
+        Column("one", "one goal s", "s"), Column("two", "two goals s", "s"),
+        Column("further", "the second goal s", "s"), Column("ratio", "÷ the first", "x")],
+        [goals_row], [
+        f"`api.solve(problem)` against `api.solve(problem, goals=[{second}])`, in this "
+        "process, best of 2 each: the multigrid hierarchy and what else does not depend "
+        "on the goal are built once for both."])
+    return [t_ph, t_m, t_g]
+
+
+def _extra_targets(prows, methods, default, goals_row, size, quick) -> list[Target]:
+    out = []
+    at1000 = [p for p in prows if p["K"] == 1000]
+    if at1000:
+        p = at1000[0]
+        out.append(Target(f"plan --reuse of 1000 starts ≤ 2x one Dijkstra ({size}², issue 15)",
+                          "≤ 2x", f"{p['ratio']:.2f}x ({p['seconds']:.2f} s vs "
+                          f"{p['dijkstra']:.2f} s)",
+                          None if quick else (p["ratio"] <= 2.0 and p["exit"] == 0),
+                          "fluidplan bench reuse"))
+    worst = max((m for m in methods if m["method"] != default),
+                key=lambda m: m["ratio"] or 0.0, default=None)
+    if worst is not None:
+        out.append(Target(
+            f"every method costs ≤ 3x the default on the same starts ({size}², issue 15)",
+            "≤ 3x", "; ".join(f"{m['method']} {m['ratio']:.2f}x" for m in methods
+                              if m["method"] != default),
+            None if quick else all((m["ratio"] or 0) <= 3.0 for m in methods),
+            "fluidplan bench reuse"))
+    if goals_row.get("ratio") is not None:
+        out.append(Target(
+            f"a second goal's solve on the same map ≤ 0.5x the first ({size}², issue 15)",
+            "≤ 0.5x", f"{goals_row['ratio']:.2f}x ({goals_row['further']:.2f} s vs "
+            f"{goals_row['one']:.2f} s)", None if quick else goals_row["ratio"] <= 0.5,
+            "fluidplan bench reuse"))
+    return out
 
 
 def _csv_note(prows) -> list[str]:

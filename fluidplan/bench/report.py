@@ -73,12 +73,17 @@ def fmt_mb(v) -> str:
     return "—" if _bad(v) else f"{v:,.0f}"
 
 
+def fmt_length_ratio(v) -> str:
+    """A length ratio near 1 to four decimals (1.0018, where 3 figures would print 1)."""
+    return "—" if _bad(v) else f"{v:.4f}"
+
+
 def fmt_pct(v) -> str:
     return "—" if _bad(v) else f"{100 * v:.0f}%"
 
 
 FORMATS = {"s": fmt_seconds, "x": fmt_ratio, "n": fmt_num, "e": fmt_sci, "mb": fmt_mb,
-           "pct": fmt_pct,
+           "pct": fmt_pct, "r4": fmt_length_ratio,
            "str": lambda v: "—" if v is None else str(v)}
 
 

@@ -1207,8 +1207,9 @@ def _section(runs: list[MapRun], notes, quick, clearances) -> Section:
         Column("setting", "fluidplan", "str", "left"), Column("problems", "problems"),
         Column("compared", "compared"),
         Column("excluded_text", "excluded: clearance / unreachable / budget", "str"),
-        Column("not_reached", "fluidplan not reached"), Column("median", "median"),
-        Column("p95", "p95"), Column("max", "max"), Column("below", "below the bound"),
+        Column("not_reached", "fluidplan not reached"), Column("median", "median", "r4"),
+        Column("p95", "p95", "r4"), Column("max", "max", "r4"),
+        Column("below", "below the bound"),
         Column("radius_violations", "paths nearer a wall than r"),
         Column("gap_max", "oracle gap"), Column("oracle_s", "oracle s", "s"),
         Column("error", "error", "str", "left")], lrows, [

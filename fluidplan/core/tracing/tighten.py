@@ -537,38 +537,35 @@ def _wrap_corners(obstacles, keep, cat, pid, need):
                            weights=np.hypot(*np.diff(cat, axis=0)[~last[:-1]].T),
                            minlength=npaths)
     failed_path = tight_path.copy()
-    for _round in range(_WRAP_ROUNDS):
-        out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
-        q, qpid, qneed, qarc, bad_nodes, bad_pairs = out
+    # each round either returns paths whose every piece was checked in that very build, or
+    # sends corners back to their vertices, or (after _WRAP_ROUNDS) leaves whole paths as
+    # they were; a path left as it was is its own valid segments, so the rounds end
+    for rnd in range(_WRAP_ROUNDS + 3):
+        q, qpid, qneed, qarc, bad_nodes, bad_pairs = _wrap_build(keep, cat, pid, need, active,
+                                                                 kx, ky, r, s, failed_path)
         if not bad_nodes.size and not bad_pairs:
-            break
-        for a, b in bad_pairs:                    # both ends back to points, skipped ones back
-            active[a:b + 1] = True
-            r[a:b + 1] = 0.0
-            s[a:b + 1] = 0.0
-            kx[a:b + 1], ky[a:b + 1] = px[a:b + 1], py[a:b + 1]
-        r[bad_nodes] = 0.0
-        s[bad_nodes] = 0.0
-        kx[bad_nodes], ky[bad_nodes] = px[bad_nodes], py[bad_nodes]
-    else:
-        out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
-        if out[4].size or out[5]:
-            bad = np.unique(np.concatenate([pid[out[4]], pid[[a for a, _b in out[5]]]])
-                            ).astype(np.int64)
-            failed_path[bad] = True
-            out = _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path)
-    q, qpid, qneed, qarc, _bad_nodes, _bad_pairs = out
-    # a path that would not be shorter stays as it was
-    qlast = np.concatenate([qpid[1:] != qpid[:-1], [True]])
-    new_len = np.bincount(qpid[:-1][~qlast[:-1]],
-                          weights=np.hypot(*np.diff(q, axis=0)[~qlast[:-1]].T),
-                          minlength=npaths)
-    worse = (new_len > orig_len + 1e-9) & ~failed_path
-    if worse.any():
-        failed_path |= worse
-        q, qpid, qneed, qarc, _bn, _bp = _wrap_build(keep, cat, pid, need, active, kx, ky, r,
-                                                     s, failed_path, check=False)
-    return q, qpid, qneed, qarc
+            # a path that would not be shorter stays as it was
+            qlast = np.concatenate([qpid[1:] != qpid[:-1], [True]])
+            new_len = np.bincount(qpid[:-1][~qlast[:-1]],
+                                  weights=np.hypot(*np.diff(q, axis=0)[~qlast[:-1]].T),
+                                  minlength=npaths)
+            worse = (new_len > orig_len + 1e-9) & ~failed_path
+            if not worse.any():
+                return q, qpid, qneed, qarc
+            failed_path |= worse
+        elif rnd >= _WRAP_ROUNDS:                 # still failing: those paths stay as they were
+            failed_path[pid[bad_nodes]] = True
+            failed_path[pid[[a for a, _b in bad_pairs]]] = True
+        else:
+            for a, b in bad_pairs:                # both ends back to points, skipped ones back
+                active[a:b + 1] = True
+                r[a:b + 1] = 0.0
+                s[a:b + 1] = 0.0
+                kx[a:b + 1], ky[a:b + 1] = px[a:b + 1], py[a:b + 1]
+            r[bad_nodes] = 0.0
+            s[bad_nodes] = 0.0
+            kx[bad_nodes], ky[bad_nodes] = px[bad_nodes], py[bad_nodes]
+    return cat, pid, need, arc0
 
 
 def _cross(ax, ay, bx, by):
@@ -583,12 +580,12 @@ def _seg_dist(qx, qy, ax, ay, bx, by):
     return np.hypot(ax + t * dx - qx, ay + t * dy - qy)
 
 
-def _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path, check=True):
-    """The wrapped paths for the current discs (see :func:`_wrap_corners`): ``None`` when
-    nothing changes; else ``(q, qpid, qneed, qarc, bad_nodes, bad_pairs)``, the vertices,
-    their paths, what each segment keeps, which lie on arcs, and (``check``) the discs whose
-    arc failed or was bent the wrong way, and the ``(a, b)`` nodes of failed tangents.  The
-    nodes of a path in ``failed_path`` are its own vertices, as they were."""
+def _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path):
+    """The wrapped paths for the current discs (see :func:`_wrap_corners`):
+    ``(q, qpid, qneed, qarc, bad_nodes, bad_pairs)``, the vertices, their paths, what each
+    segment keeps, which lie on arcs, the discs whose arc failed the exact check, and the
+    ``(a, b)`` nodes of failed tangents.  The nodes of a path in ``failed_path`` are its own
+    vertices, as they were.  Each path's result depends on that path alone."""
     nv = cat.shape[0]
     keep_path = failed_path[pid]
     act = active | keep_path
@@ -611,9 +608,13 @@ def _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path, check=T
                         | ~exists[inner - 1] | ~exists[inner])
         if not wrong.any():
             break
-        gone = n_in[wrong]
-        # of two neighbouring wrong discs drop one at a time (each changes the other's tangent)
-        act[gone[::2]] = False
+        # the first of each run of consecutive wrong discs goes (dropping one changes its
+        # neighbours' tangents); a rule within each path, so that a path's result never
+        # depends on the others'
+        bad_pos = np.zeros(nodes.size, dtype=bool)
+        bad_pos[inner[wrong]] = True
+        bad_pos[1:] &= ~bad_pos[:-1].copy()
+        act[nodes[bad_pos]] = False
     # per node: its output vertices -- a disc's m corners of the circumscribed polygon (its
     # tangent points lie on the straight lines in and out), a point itself
     m = np.zeros(nodes.size, dtype=np.int64)
@@ -656,8 +657,6 @@ def _wrap_build(keep, cat, pid, need, active, kx, ky, r, s, failed_path, check=T
     qneed = np.where(leaves, tangent_need, arc_need[owner])
     qlast = np.concatenate([qpid[1:] != qpid[:-1], [True]])
     qneed = np.where(qlast, 0.0, qneed)
-    if not check:
-        return q, qpid, qneed, qarc, np.zeros(0, dtype=np.int64), []
     seg = np.flatnonzero(~qlast)
     good = _valid(keep.cmap.obstacles, keep, q[seg], q[seg + 1], qneed[seg])
     bad = seg[~good]

@@ -216,7 +216,7 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
                    done, mean, quick)
     sec.tables += _extra_tables(phases, t_phase, kp, methods, default, goals_row, second,
                                 size)
-    sec.targets += _extra_targets(prows, methods, default, goals_row, size, quick)
+    sec.targets += _extra_targets(methods, default, goals_row, size, quick)
     sec.extra.update({"phases": phases, "methods": methods, "second_goal": goals_row})
     sec.extra.update({"solve_seconds": t_solve, "solve_peak_mb": solve_mb,
                       "solve_process_seconds": sp.seconds, "astar_queries": done,
@@ -300,16 +300,8 @@ def _extra_tables(phases, t_phase, kp, methods, default, goals_row, second, size
     return [t_ph, t_m, t_g]
 
 
-def _extra_targets(prows, methods, default, goals_row, size, quick) -> list[Target]:
+def _extra_targets(methods, default, goals_row, size, quick) -> list[Target]:
     out = []
-    at1000 = [p for p in prows if p["K"] == 1000]
-    if at1000:
-        p = at1000[0]
-        out.append(Target(f"plan --reuse of 1000 starts ≤ 2x one Dijkstra ({size}², issue 15)",
-                          "≤ 2x", f"{p['ratio']:.2f}x ({p['seconds']:.2f} s vs "
-                          f"{p['dijkstra']:.2f} s)",
-                          None if quick else (p["ratio"] <= 2.0 and p["exit"] == 0),
-                          "fluidplan bench reuse"))
     worst = max((m for m in methods if m["method"] != default),
                 key=lambda m: m["ratio"] or 0.0, default=None)
     if worst is not None:
@@ -388,11 +380,15 @@ def _section(rows, prows, family, size, n_free, default, solve_proc, t_build, t_
     at1000 = [p for p in prows if p["K"] == 1000]
     if at1000:
         p = at1000[0]
+        measured = f"{p['ratio']:.2f}x ({p['seconds']:.2f} s vs {p['dijkstra']:.2f} s)"
         targets.append(Target("plan --reuse of 1000 starts within 5x one Dijkstra (1024²)",
-                              "≤ 5x", f"{p['ratio']:.2f}x ({p['seconds']:.2f} s vs "
-                              f"{p['dijkstra']:.2f} s)",
+                              "≤ 5x", measured,
                               None if quick or size != 1024 else (p["ratio"] <= 5.0
                                                                   and p["exit"] == 0),
+                              "fluidplan bench reuse"))
+        targets.append(Target(f"plan --reuse of 1000 starts ≤ 2x one Dijkstra ({size}², "
+                              "issue 15)", "≤ 2x", measured,
+                              None if quick else (p["ratio"] <= 2.0 and p["exit"] == 0),
                               "fluidplan bench reuse"))
     big = [r for r in rows if r["K"] >= 1000]
     if big:

@@ -39,6 +39,7 @@ run (kernel high-water mark, reset before each).
 
 from __future__ import annotations
 
+import shutil
 import time
 from pathlib import Path
 
@@ -123,43 +124,31 @@ def _solve_process(map_png: Path, goal_rc, out: Path, solver: str | None, baseli
     return row
 
 
-def _baseline_rss(tmp: Path) -> float:
-    """Peak RSS of ``fluidplan solve`` on a tiny map: the start-up cost, subtracted."""
+def _startup(tmp: Path, warm_runs: int = 3) -> dict:
+    """``fluidplan solve`` on a tiny map: its wall time cold (the package's bytecode caches
+    removed first, as in a fresh clone before its first run) and warm (best of
+    ``warm_runs`` after it), and its peak RSS (``baseline_mb``: the start-up's memory,
+    subtracted from every solve's).  Nothing here is compiled beyond bytecode, so that is
+    all a cold start pays."""
+    import fluidplan
+
     free = np.zeros((8, 8), bool)
     free[1:-1, 1:-1] = True
     png = tmp / "tiny.png"
     save_map_png(png, free)
-    pr = run_process(fluidplan_exe() + ["solve", str(png), "--goal", "3,3", "-o",
-                                        str(tmp / "tiny.npz"), "-q"])
-    return pr.max_rss_mb or 0.0
-
-
-def _startup(tmp: Path, warm_runs: int = 3) -> dict:
-    """Wall time of ``fluidplan solve`` on a tiny map: cold (the package's bytecode
-    caches removed first, as in a fresh clone before its first run) and warm (best of
-    ``warm_runs`` after it).  Nothing here is compiled beyond bytecode, so that is all
-    a cold start pays."""
-    import shutil as _shutil
-
-    import fluidplan
-
-    png = tmp / "tiny.png"
-    if not png.exists():
-        free = np.zeros((8, 8), bool)
-        free[1:-1, 1:-1] = True
-        save_map_png(png, free)
     args = fluidplan_exe() + ["solve", str(png), "--goal", "3,3", "-o", str(tmp / "tiny.npz"),
                               "-q"]
     removed = 0
     for cache in Path(fluidplan.__file__).resolve().parent.rglob("__pycache__"):
         try:
-            _shutil.rmtree(cache)
+            shutil.rmtree(cache)
             removed += 1
         except OSError:
             pass
     cold = run_process(args).seconds
-    warm = min(run_process(args).seconds for _ in range(warm_runs))
-    return {"cold": cold, "warm": warm, "caches_removed": removed}
+    warm = [run_process(args) for _ in range(max(warm_runs, 1))]
+    return {"cold": cold, "warm": min(pr.seconds for pr in warm),
+            "baseline_mb": warm[0].max_rss_mb or 0.0, "caches_removed": removed}
 
 
 def _peer(fn, repeat: int, budget: float = 2.0) -> dict:
@@ -196,7 +185,7 @@ def run(*, sizes=SIZES, families=FAMILIES_DEFAULT, quick: bool = False, sor_max=
     with workdir() as tmp:
         startup = _startup(tmp, 1 if quick else 3)
         log(f"scale: start-up: cold {startup['cold']:.2f} s, warm {startup['warm']:.2f} s")
-        baseline = _baseline_rss(tmp)
+        baseline = startup["baseline_mb"]
         for fam in families:
             if fam not in MAP_NAMES:
                 raise ValueError(f"unknown family {fam!r}")

@@ -54,10 +54,9 @@ every term an upper bound.
 *Which corners.*  The lattice distances ``L`` give, by the 1-Lipschitz property
 of ``D``, a lower bound ``L(q) - |q - m| - ℓ/2`` on a piece of length ``ℓ``
 with midpoint ``m``, for any lattice point ``q``, and an upper bound
-``L(q) + |q - m|`` on its minimum.  Pieces are bisected (from 8 cells down to
-½ cell) while their lower bound is below the best upper bound ``U`` of their
-group (a segment, a polyline, or the cap asked for); a piece still undecided
-at ½ cell gets the formula above, with every convex corner within
+``L(q) + |q - m|`` on its minimum.  Pieces of at most 4 cells whose lower
+bound is below the best upper bound ``U`` of their group (a segment, a
+polyline, or the cap asked for) get the formula above, with every convex corner within
 ``U + ℓ/2`` of its midpoint (a k-d tree query).  The minimiser of a group lies
 on a piece whose lower bound is at most the minimum, so it is never dropped,
 and its corner is within reach: the result is exact up to floating point
@@ -78,9 +77,13 @@ from .collision import EPS, RowTables, blocked_features, segments_valid
 __all__ = ["ClearanceMap", "distance_field", "lattice_field"]
 
 #: Segments are cut into pieces of at most this many cells before bisection starts.
-_FIRST_PIECE = 8.0
+_FIRST_PIECE = 4.0
 #: Pieces this short (cells) that the bounds leave undecided get the exact formula.
-_FINE_PIECE = 0.5
+#: Bisecting further costs more than it saves: with pieces of 4 cells (no bisection)
+#: the planner's tightening, nearly all exact segment checks, took 30.5 s where ½ cell
+#: took 48.1 s (12 plans: forest, rooms 1024², maze3 512², maze1 256² at clearance
+#: default, 0 and 0.6), with the same paths.
+_FINE_PIECE = 4.0
 #: Relative margin on the float32 lattice distances used for bounds.
 _MARGIN = 1e-6
 #: Work arrays of the k-d tree queries hold at most this many neighbours at once.
@@ -486,11 +489,15 @@ class ClearanceMap:
             return best
         exact = np.full(x0.size, np.inf)
         radius = best[group[qs]]
-        # 1. pieces that may touch a blocked square: the strict test decides
-        maybe = np.unique(qs[qlb <= EPS])
+        # 1. pieces that may touch a blocked square: the strict test decides, on the piece
+        # (at most _FINE_PIECE long, so a crossing or two) rather than the whole segment;
+        # every other piece keeps a clearance above its bound, so none of them touches
+        maybe = np.flatnonzero(qlb <= EPS)
         if maybe.size:
-            touch = ~segments_valid(self.obstacles, x0[maybe], y0[maybe], x1[maybe], y1[maybe])
-            exact[maybe[touch]] = 0.0
+            ms, mt0, mt1 = qs[maybe], qt0[maybe], qt1[maybe]
+            touch = ~segments_valid(self.obstacles, x0[ms] + mt0 * dx[ms], y0[ms] + mt0 * dy[ms],
+                                    x0[ms] + mt1 * dx[ms], y0[ms] + mt1 * dy[ms])
+            exact[ms[touch]] = 0.0
         # 2. the feet of perpendiculars from the end points (the corners come next)
         s = np.unique(qs)
         exact[s] = np.minimum(exact[s], np.minimum(self._feet(x0[s], y0[s]),

@@ -159,8 +159,10 @@ def _worker_signal(signum, frame):  # pragma: no cover - runs in the pool's work
     it (its temporaries are removed, as the CLI does); between scenarios, a quiet exit (the
     batch is stopping: no traceback of multiprocessing's on the terminal)."""
     if _RUNNING:
+        from ..io.atomic import note_signal
         from .main import Terminated
 
+        note_signal(signum)         # in case the exception lands where it is swallowed
         raise Terminated(signum)
     os._exit(128 + signum)
 

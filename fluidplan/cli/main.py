@@ -13,7 +13,7 @@ import click
 
 from .. import __version__
 from ..errors import FluidplanError, ResourceError
-from ..io.atomic import TERMINATING_SIGNALS, cleanup_temporaries
+from ..io.atomic import TERMINATING_SIGNALS, cleanup_temporaries, forget_signals, note_signal
 from .console import error_line, isatty, one_line
 from .exitcodes import ExitCode, exit_code_for
 
@@ -38,12 +38,20 @@ class Terminated(BaseException):
 
 
 def _on_signal(signum, frame):  # pragma: no cover - exercised via subprocess tests
+    note_signal(signum)         # in case the exception lands where it is swallowed
     raise Terminated(signum)
+
+
+def _on_sigint(signum, frame):  # pragma: no cover - exercised via subprocess tests
+    note_signal(signum)
+    raise KeyboardInterrupt
 
 
 def _install_handlers() -> dict:
     """Handlers for the terminating signals; returns the previous ones (to restore).
 
+    SIGINT keeps raising ``KeyboardInterrupt`` (unless it was ignored), and every
+    handler records its signal first (:func:`~fluidplan.io.atomic.note_signal`).
     SIGXFSZ (a file past ``ulimit -f``) is ignored instead, so that the write
     fails with EFBIG and is reported as the output it could not write.  Only
     the main thread may set handlers; elsewhere (a worker thread) none is set.
@@ -53,8 +61,13 @@ def _install_handlers() -> dict:
     previous = {}
     for sig in TERMINATING_SIGNALS:
         if sig == signal.SIGINT:
-            continue
-        handler = signal.SIG_IGN if sig == getattr(signal, "SIGXFSZ", None) else _on_signal
+            if signal.getsignal(sig) is not signal.default_int_handler:
+                continue                    # ignored (nohup, a background job): kept so
+            handler = _on_sigint
+        elif sig == getattr(signal, "SIGXFSZ", None):
+            handler = signal.SIG_IGN
+        else:
+            handler = _on_signal
         try:
             previous[sig] = signal.signal(sig, handler)
         except (OSError, ValueError):
@@ -183,6 +196,7 @@ def main(argv=None) -> None:
         code = ExitCode.INTERNAL
     finally:
         cleanup_temporaries()
+        forget_signals()
         for sig, handler in previous.items():
             with contextlib.suppress(OSError, ValueError, TypeError):
                 signal.signal(sig, handler)

@@ -36,6 +36,7 @@ import signal
 import socket
 import stat
 import tempfile
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,7 +44,7 @@ from ..errors import InputError
 
 __all__ = ["atomic_write", "live_temporaries", "cleanup_temporaries", "ensure_parent",
            "output_batch", "preflight_outputs", "TERMINATING_SIGNALS", "output_target",
-           "remove_stale_temporaries"]
+           "remove_stale_temporaries", "note_signal", "forget_signals"]
 
 #: The signals the CLI turns into a clean exit (their default would end the process
 #: without running ``finally``); held off while a temporary is created and registered.
@@ -52,6 +53,10 @@ TERMINATING_SIGNALS = tuple(getattr(signal, n) for n in (
     "SIGPROF", "SIGXCPU", "SIGXFSZ") if hasattr(signal, n))
 
 _LIVE: set[str] = set()
+#: The terminating signals the CLI's handlers saw in this run, oldest first (:func:`note_signal`).
+_SIGNALLED: list[int] = []
+#: How often (seconds) the open of a FIFO that has no reader yet is tried again.
+_FIFO_POLL = 0.02
 #: Open :func:`output_batch` blocks, innermost last.
 _BATCHES: list[_Batch] = []
 #: Folders this process created for outputs not committed yet, in creation order.
@@ -403,13 +408,56 @@ def _flock(fd: int) -> None:
         fcntl.flock(fd, fcntl.LOCK_EX)
 
 
+def note_signal(signum: int) -> None:
+    """Record that a terminating signal arrived; the CLI's handler calls this, then raises.
+
+    The exception a handler raises is lost when the signal lands in code that
+    swallows exceptions (a weakref callback of the import machinery, a
+    ``__del__``), and the run goes on.  The one wait here with no end of its
+    own, the open of a FIFO nobody reads yet, checks this record and signals the
+    process again, so the handler raises where the exception unwinds the run.
+    """
+    _SIGNALLED.append(int(signum))
+
+
+def forget_signals() -> None:
+    """Clear what :func:`note_signal` recorded (at the end of a CLI run)."""
+    _SIGNALLED.clear()
+
+
+def _open_through(target: str) -> int:
+    """Open a write-through target.  A FIFO is opened as every Unix tool opens one, waiting
+    for a reader, but by polling a non-blocking open so that a terminating signal always
+    ends the wait: one whose exception was lost (:func:`note_signal`) is raised again."""
+    flags = os.O_WRONLY | getattr(os, "O_NOCTTY", 0)
+    nonblock = getattr(os, "O_NONBLOCK", 0)
+    try:
+        fifo = stat.S_ISFIFO(os.stat(target).st_mode)
+    except OSError:
+        fifo = False
+    if not (fifo and nonblock):
+        return os.open(target, flags)
+    while True:
+        if _SIGNALLED:
+            os.kill(os.getpid(), _SIGNALLED[-1])   # its handler raises, here this time
+        try:
+            fd = os.open(target, flags | nonblock)
+        except OSError as exc:
+            if exc.errno != errno.ENXIO:            # ENXIO: no reader yet
+                raise
+            time.sleep(_FIFO_POLL)
+            continue
+        os.set_blocking(fd, True)
+        return fd
+
+
 def _write_through(s: _Staged) -> None:
     """Copy the staged bytes into a FIFO, a terminal or a null device.
 
-    A FIFO is opened as every Unix tool opens one: the open waits for a
-    reader (a signal still ends the wait, and the run, cleanly).
+    A FIFO's open waits for a reader (a signal still ends the wait, and the
+    run, cleanly: :func:`_open_through`).
     """
-    fd = os.open(s.target, os.O_WRONLY | getattr(os, "O_NOCTTY", 0))
+    fd = _open_through(s.target)
     try:
         src = s.through
         src.seek(0)

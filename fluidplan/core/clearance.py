@@ -54,10 +54,11 @@ every term an upper bound.
 *Which corners.*  The lattice distances ``L`` give, by the 1-Lipschitz property
 of ``D``, a lower bound ``L(q) - |q - m| - ℓ/2`` on a piece of length ``ℓ``
 with midpoint ``m``, for any lattice point ``q``, and an upper bound
-``L(q) + |q - m|`` on its minimum.  Pieces of at most 4 cells whose lower
+``L(q) + |q - m|`` on its minimum.  Pieces of at most 2 cells whose lower
 bound is below the best upper bound ``U`` of their group (a segment, a
 polyline, or the cap asked for) get the formula above, with every convex corner within
-``U + ℓ/2`` of its midpoint (a k-d tree query).  The minimiser of a group lies
+``U + ℓ/2`` of its midpoint (read off a raster of the corners, or a k-d tree
+query where that reach is long).  The minimiser of a group lies
 on a piece whose lower bound is at most the minimum, so it is never dropped,
 and its corner is within reach: the result is exact up to floating point
 (the lattice is stored in float32; the bounds carry a relative margin of
@@ -77,19 +78,26 @@ from .collision import EPS, RowTables, blocked_features, segments_valid
 __all__ = ["ClearanceMap", "distance_field", "lattice_field"]
 
 #: Segments are cut into pieces of at most this many cells before bisection starts.
-_FIRST_PIECE = 4.0
+_FIRST_PIECE = 2.0
 #: Pieces this short (cells) that the bounds leave undecided get the exact formula.
 #: Bisecting further costs more than it saves: with pieces of 4 cells (no bisection)
 #: the planner's tightening, nearly all exact segment checks, took 30.5 s where ½ cell
 #: took 48.1 s (12 plans: forest, rooms 1024², maze3 512², maze1 256² at clearance
-#: default, 0 and 0.6), with the same paths.
-_FINE_PIECE = 4.0
+#: default, 0 and 0.6), with the same paths; with the corner raster of :data:`_WINDOW_REACH`,
+#: pieces of 1.5-3 cells took 27-30 s (2: 28.2-28.6 s) against 31.7 s at 4 with the tree.
+_FINE_PIECE = 2.0
 #: Relative margin on the float32 lattice distances used for bounds.
 _MARGIN = 1e-6
 #: Work arrays of the k-d tree queries hold at most this many neighbours at once.
 _CHUNK = 2_000_000
 #: Segments are taken in chunks of about this many cells of length (whole groups).
 _CHUNK_LENGTH = 1_000_000.0
+#: Pieces whose corners lie within this many cells of their midpoint read them off a raster
+#: of the convex corners (a window of at most 9 x 9 corner points); the others ask the k-d
+#: tree.  The raster is padded by _WINDOW_PAD so that no window leaves it: a window starts
+#: at most ``_WINDOW_REACH + ½`` before the map and spans ``2 _WINDOW_REACH + 2`` points.
+_WINDOW_REACH = 3.5
+_WINDOW_PAD = 10
 
 
 def _feature_transform(features: np.ndarray) -> np.ndarray:
@@ -217,6 +225,11 @@ class ClearanceMap:
 
         self._corners = (cKDTree(np.column_stack([cj - 0.5, ci - 0.5]).astype(np.float64))
                          if ci.size else None)
+        # the same corners as a raster, padded by _WINDOW_PAD all round (see _window_min)
+        pad = _WINDOW_PAD
+        self._corner_grid = np.zeros((self.shape[0] + 1 + 2 * pad, self.shape[1] + 1 + 2 * pad),
+                                     dtype=bool)
+        self._corner_grid[ci + pad, cj + pad] = True
         # the direction from each convex corner away from its one blocked cell
         up = bp[ci, cj] + bp[ci, cj + 1]                  # the blocked cell is in the upper row
         left = bp[ci, cj] + bp[ci + 1, cj]                # ... in the left column
@@ -520,6 +533,11 @@ class ClearanceMap:
         tm = 0.5 * (qt0 + qt1)
         centre = np.column_stack([x0[qs] + tm * dx[qs], y0[qs] + tm * dy[qs]])
         bound = radius + 0.5 * (qt1 - qt0) * length[qs] + EPS
+        near = bound <= _WINDOW_REACH
+        if near.any():
+            self._window_min(x0, y0, dx, dy, length, qs[near], centre[near], bound[near], exact)
+            far = ~near
+            qs, centre, bound = qs[far], centre[far], bound[far]
         corners = self._corners.data
         todo = np.argsort(bound, kind="stable")      # similar bounds share a query
         k = 4
@@ -546,3 +564,41 @@ class ClearanceMap:
             # pieces whose k nearest corners were all within the bound may have more
             todo = np.concatenate(more)
             k *= 4
+
+    def _window_min(self, x0, y0, dx, dy, length, qs, centre, bound, exact):
+        """:meth:`_corner_min` for pieces whose ``bound`` is at most :data:`_WINDOW_REACH`:
+        every convex corner in the square of half side ``bound`` round the piece's midpoint
+        (a superset of those within ``bound``; each corner is a point of the blocked set, so
+        its distance to the segment is an upper bound on the clearance, and the minimiser
+        is among them)."""
+        if not qs.size:
+            return
+        pad = _WINDOW_PAD
+        g = self._corner_grid
+        gw = g.shape[1]
+        flat = g.ravel()
+        # the corner at (x, y) = (j - ½, i - ½) is raster point (i + pad, j + pad); the first
+        # column that may be within the bound, and so on (pieces lie on the map: the others
+        # were decided before)
+        j0 = np.floor(centre[:, 0] - bound + 0.5).astype(np.int64)
+        i0 = np.floor(centre[:, 1] - bound + 0.5).astype(np.int64)
+        span = int(np.floor(2.0 * float(bound.max()))) + 2
+        base = (i0 + pad) * gw + (j0 + pad)
+        sx, sy = x0[qs], y0[qs]
+        sdx, sdy = dx[qs], dy[qs]
+        ll = length[qs] ** 2
+        safe = np.where(ll > 0, ll, 1.0)
+        best = np.full(qs.size, np.inf)
+        for di in range(span):
+            for dj in range(span):
+                sel = np.flatnonzero(flat[base + (di * gw + dj)])
+                if not sel.size:
+                    continue
+                ex = (j0[sel] + (dj - 0.5)) - sx[sel]
+                ey = (i0[sel] + (di - 0.5)) - sy[sel]
+                a, b = sdx[sel], sdy[sel]
+                t = np.clip((ex * a + ey * b) / safe[sel], 0.0, 1.0)
+                t[ll[sel] == 0] = 0.0
+                d = np.hypot(ex - t * a, ey - t * b)
+                best[sel] = np.minimum(best[sel], d)
+        np.minimum.at(exact, qs, best)

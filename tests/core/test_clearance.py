@@ -253,6 +253,27 @@ def test_segment_clearance_matches_brute_force(free, seed):
     assert clear[tie & (need == want)].all()
 
 
+@settings(max_examples=100, deadline=None)
+@given(maps, st.integers(0, 2**32 - 1))
+def test_corner_raster_and_tree_agree(free, seed):
+    """The corners near a piece come off a raster of them, far reaches from the k-d tree:
+    with the raster off (the tree alone) and on, the same clearances."""
+    rng = np.random.default_rng(seed)
+    cm = ClearanceMap(free)
+    x0, y0, x1, y1 = _segments(rng, free, 24)
+    cap = rng.choice([0.1, 1.0, 2.5, 10.0, np.inf], x0.size)
+    got = {}
+    for reach in (0.0, clearance._WINDOW_REACH):
+        old = clearance._WINDOW_REACH
+        clearance._WINDOW_REACH = reach
+        try:
+            got[reach] = cm.segment_clearance(x0, y0, x1, y1, cap)
+        finally:
+            clearance._WINDOW_REACH = old
+    a, b = got[0.0], got[clearance._WINDOW_REACH]
+    assert np.allclose(a, b, rtol=0, atol=1e-12), np.c_[x0, y0, x1, y1, cap, a, b]
+
+
 @settings(max_examples=150, deadline=None)
 @given(maps, st.integers(0, 2**32 - 1))
 def test_points_match_brute_force(free, seed):

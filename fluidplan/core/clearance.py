@@ -194,8 +194,9 @@ class ClearanceMap:
     Notes
     -----
     Memory, per cell of the map: 16 bytes of float32 lattice distances, 8 of
-    ``field``, 16 of row and column tables, 4 of blocked features, and a k-d
-    tree of the convex corners; the build adds 32 bytes of feature transform.
+    ``field``, 16 of row and column tables, 4 of blocked features, 1 of the
+    raster of convex corners, and a k-d tree of them; the build adds 32 bytes
+    of feature transform.
     Queries work in chunks of bounded size.
     """
 
@@ -502,21 +503,30 @@ class ClearanceMap:
             return best
         exact = np.full(x0.size, np.inf)
         radius = best[group[qs]]
-        # 1. pieces that may touch a blocked square: the strict test decides, on the piece
+        # 1. the feet of perpendiculars from the end points (the corners come next)
+        s = np.unique(qs)
+        exact[s] = np.minimum(self._feet(x0[s], y0[s]), self._feet(x1[s], y1[s]))
+        # 2. convex corners within the radius of the undecided pieces
+        self._corner_min(x0, y0, dx, dy, length, qs, qt0, qt1, radius, exact)
+        # 3. pieces that may touch a blocked square: the strict test decides, on the piece
         # (at most _FINE_PIECE long, so a crossing or two) rather than the whole segment;
-        # every other piece keeps a clearance above its bound, so none of them touches
+        # every other piece keeps a clearance above its bound, so none of them touches.
+        # Every term so far is a distance to a point of the blocked set, an upper bound:
+        # a group it already puts at 0, or (deciding) below its cap, needs no strict test
         maybe = np.flatnonzero(qlb <= EPS)
+        if maybe.size:
+            now = best.copy()
+            np.minimum.at(now, group, exact)
+            g = group[qs[maybe]]
+            done = now[g] <= 0.0
+            if decide:
+                done |= now[g] < cap[g] - EPS
+            maybe = maybe[~done]
         if maybe.size:
             ms, mt0, mt1 = qs[maybe], qt0[maybe], qt1[maybe]
             touch = ~segments_valid(self.obstacles, x0[ms] + mt0 * dx[ms], y0[ms] + mt0 * dy[ms],
                                     x0[ms] + mt1 * dx[ms], y0[ms] + mt1 * dy[ms])
             exact[ms[touch]] = 0.0
-        # 2. the feet of perpendiculars from the end points (the corners come next)
-        s = np.unique(qs)
-        exact[s] = np.minimum(exact[s], np.minimum(self._feet(x0[s], y0[s]),
-                                                   self._feet(x1[s], y1[s])))
-        # 3. convex corners within the radius of the undecided pieces
-        self._corner_min(x0, y0, dx, dy, length, qs, qt0, qt1, radius, exact)
         np.minimum.at(best, group, exact)
         return best
 

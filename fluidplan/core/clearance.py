@@ -504,7 +504,9 @@ class ClearanceMap:
         exact = np.full(x0.size, np.inf)
         radius = best[group[qs]]
         # 1. the feet of perpendiculars from the end points (the corners come next)
-        s = np.unique(qs)
+        step = np.diff(qs)
+        # without bisection the pieces are in segment order: their unique values without a sort
+        s = qs[np.r_[True, step != 0]] if (step >= 0).all() else np.unique(qs)
         exact[s] = np.minimum(self._feet(x0[s], y0[s]), self._feet(x1[s], y1[s]))
         # 2. convex corners within the radius of the undecided pieces
         self._corner_min(x0, y0, dx, dy, length, qs, qt0, qt1, radius, exact)

@@ -70,6 +70,12 @@ def _hierarchy(graph: RegionGraph) -> Hierarchy:
     cache = _REUSED.get()
     if cache is None:
         return build_hierarchy(graph.rows, graph.cols, graph.edges)
+    # the same arrays again (one region: every goal's graph is the map's own) need no
+    # digest; the entry holds them, so their ids stay theirs while the block lasts
+    same = (id(graph.rows), id(graph.cols), id(graph.edges))
+    seen = cache.get(same)
+    if seen is not None:
+        return seen[1]
     h = hashlib.blake2b(digest_size=20)
     for a in (graph.rows, graph.cols, graph.edges):
         a = np.ascontiguousarray(a)
@@ -79,4 +85,5 @@ def _hierarchy(graph: RegionGraph) -> Hierarchy:
     got = cache.get(key)
     if got is None:
         got = cache[key] = build_hierarchy(graph.rows, graph.cols, graph.edges)
+    cache[same] = ((graph.rows, graph.cols, graph.edges), got)
     return got

@@ -68,6 +68,10 @@ KNIGHT = [((dr, dc), ((0, int(np.sign(dc))), (dr, dc - int(np.sign(dc)))) if abs
           for dr, dc in ((1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1))]
 
 
+#: The route graph is written a band of about this many cells at a time.
+_GRAPH_BAND = 65536
+
+
 def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
     """The moves between the ``solved`` cells (see :func:`route_successor`): ``(cells, node,
     graph)``, the flat cells of the nodes, the node of every flat cell (-1 where none) and
@@ -89,39 +93,46 @@ def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
     moves = [((dr, dc), STEP_LEN[k], [(dr, 0), (0, dc)] if dr and dc else [])
              for k, (dr, dc) in enumerate(MOVES)]
     moves += [(mv, float(np.hypot(*mv)), list(cross)) for mv, cross in KNIGHT]
-    # which moves leave each node (True per node and move), then the CSR matrix written in
+    # which moves leave each cell (its flat cells, per move), then the CSR matrix written in
     # place: node i's edges are in move order from indptr[i] on, no sort
     valid = []
+    counts = np.zeros(m, dtype=np.int64)
     for (dr, dc), length, cross in moves:
         ok = solved & at(pad, dr, dc)
         for cr, cc in cross:
             ok &= at(pad, cr, cc)
-        src = np.flatnonzero(ok.ravel()[cells])              # nodes
-        if move_ok is not None and src.size:
-            src = src[move_ok(cells[src], cells[src] + dr * w + dc, length)]
-        valid.append(src)
-    counts = np.zeros(m, dtype=np.int64)
-    for src in valid:
-        counts[src] += 1
+        here = np.flatnonzero(ok)                            # solved cells, ascending
+        if move_ok is not None and here.size:
+            here = here[move_ok(here, here + dr * w + dc, length)]
+        valid.append(here)
+        counts[node[here]] += 1
     itype = index_dtype(m, int(counts.sum()))
     indptr = np.zeros(m + 1, dtype=itype)
     np.cumsum(counts, out=indptr[1:])
     indices = np.empty(int(indptr[-1]), dtype=itype)
     data = np.empty(int(indptr[-1]))
     filled = indptr[:-1].astype(np.int64)
-    for ((dr, dc), length, cross), src in zip(moves, valid, strict=True):
-        pos = filled[src]
-        filled[src] += 1
-        here = cells[src]
-        dst = here + dr * w + dc
-        indices[pos] = node[dst]
-        # a move pays the mean cost of the cells it passes: its ends, and the two a knight's
-        # move crosses (a diagonal only touches its side cells' shared corner)
-        crossed = cross if abs(dr) + abs(dc) == 3 else []
-        total = cflat[here] + cflat[dst]
-        for cr, cc in crossed:
-            total += cflat[here + cr * w + cc]
-        data[pos] = length * total / (2 + len(crossed))
+    # a band of rows at a time, every move in it, so that the writes stay in cache (all of
+    # one move at once strides through the whole matrix: 1.4x slower at 2048²)
+    band = max(_GRAPH_BAND // w, 1)
+    cuts = [np.searchsorted(v, np.arange(0, h + band, band) * w) for v in valid]
+    for k in range(len(cuts[0]) - 1):
+        for ((dr, dc), length, cross), here, cut in zip(moves, valid, cuts, strict=True):
+            here = here[cut[k]:cut[k + 1]]
+            if not here.size:
+                continue
+            src = node[here]
+            pos = filled[src]
+            filled[src] += 1
+            dst = here + dr * w + dc
+            indices[pos] = node[dst]
+            # a move pays the mean cost of the cells it passes: its ends, and the two a
+            # knight's move crosses (a diagonal only touches its side cells' shared corner)
+            crossed = cross if abs(dr) + abs(dc) == 3 else []
+            total = cflat[here] + cflat[dst]
+            for cr, cc in crossed:
+                total += cflat[here + cr * w + cc]
+            data[pos] = length * total / (2 + len(crossed))
     graph = sp.csr_matrix((data, indices, indptr), shape=(m, m))
     return cells, node, graph
 

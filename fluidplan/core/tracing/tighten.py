@@ -279,13 +279,16 @@ def _relax(obstacles, keep, cat, pid, need):
             lo = np.zeros(v.size)                 # a fraction known to be valid
             hi = np.ones(v.size)                  # the fraction to try
             pin = pinned[v]
+            act = np.arange(v.size)               # a vertex whose try passed is done
             for _k in range(_RELAX_BISECTIONS):
-                q = _moved(p, hi, target, pin)
-                ok = _both_valid(obstacles, keep, a, q, b, need[v - 1], need[v])
-                lo = np.where(ok, hi, lo)
-                if ok.all():
+                q = _moved(p[act], hi[act], target[act], pin[act])
+                ok = _both_valid(obstacles, keep, a[act], q, b[act], need[v[act] - 1],
+                                 need[v[act]])
+                lo[act[ok]] = hi[act[ok]]
+                act = act[~ok]
+                if not act.size:
                     break
-                hi = np.where(ok, hi, 0.5 * (lo + hi))
+                hi[act] = 0.5 * (lo[act] + hi[act])
             q = _moved(p, lo, target, pin)
             move = q - p
             cat[v] = q

@@ -100,11 +100,13 @@ def _valid(obstacles: BlockedFeatures, keep: Keep | None, a: np.ndarray, b: np.n
 
 
 def _both_valid(obstacles, keep, a, q, b, need_aq, need_qb) -> np.ndarray:
-    """Which vertices ``q`` leave both segments ``a -> q`` and ``q -> b`` valid (one query)."""
-    n = q.shape[0]
-    ok = _valid(obstacles, keep, np.concatenate([a, q]), np.concatenate([q, b]),
-                np.concatenate([need_aq, need_qb]))
-    return ok[:n] & ok[n:]
+    """Which vertices ``q`` leave both segments ``a -> q`` and ``q -> b`` valid: ``q -> b``
+    is checked only where ``a -> q`` passed (most tried moves fail, on one side or both)."""
+    ok = _valid(obstacles, keep, a, q, need_aq)
+    rest = np.flatnonzero(ok)
+    if rest.size:
+        ok[rest] = _valid(obstacles, keep, q[rest], b[rest], need_qb[rest])
+    return ok
 
 
 #: How much more than the floor every segment a tightening makes keeps (cells): the floor

@@ -62,7 +62,7 @@ def _install_handlers() -> dict:
     for sig in TERMINATING_SIGNALS:
         if sig == signal.SIGINT:
             if signal.getsignal(sig) is not signal.default_int_handler:
-                continue                    # ignored (nohup, a background job): kept so
+                continue                    # ignored (nohup, a background job): stays
             handler = _on_sigint
         elif sig == getattr(signal, "SIGXFSZ", None):
             handler = signal.SIG_IGN

@@ -77,15 +77,14 @@ from .collision import EPS, RowTables, blocked_features, segments_valid
 
 __all__ = ["ClearanceMap", "distance_field", "lattice_field"]
 
-#: Segments are cut into pieces of at most this many cells before bisection starts.
-_FIRST_PIECE = 2.0
-#: Pieces this short (cells) that the bounds leave undecided get the exact formula.
-#: Bisecting further costs more than it saves: with pieces of 4 cells (no bisection)
-#: the planner's tightening, nearly all exact segment checks, took 30.5 s where ½ cell
-#: took 48.1 s (12 plans: forest, rooms 1024², maze3 512², maze1 256² at clearance
-#: default, 0 and 0.6), with the same paths; with the corner raster of :data:`_WINDOW_REACH`,
-#: pieces of 1.5-3 cells took 27-30 s (2: 28.2-28.6 s) against 31.7 s at 4 with the tree.
-_FINE_PIECE = 2.0
+#: Segments are cut into pieces of at most this many cells; the pieces the bounds leave
+#: undecided get the exact formula.  Bisecting them further costs more than it saves:
+#: 4-cell pieces without bisection took the planner's tightening (nearly all exact segment
+#: checks) 30.5 s where bisection down to ½ cell took 48.1 s (12 plans: forest, rooms
+#: 1024², maze3 512², maze1 256² at clearance default, 0 and 0.6), with the same paths; with
+#: the corner raster of :data:`_WINDOW_REACH`, pieces of 1.5-3 cells took 27-30 s (2:
+#: 28.2-28.6 s) against 31.7 s at 4 with the tree.
+_PIECE = 2.0
 #: Relative margin on the float32 lattice distances used for bounds.
 _MARGIN = 1e-6
 #: Work arrays of the k-d tree queries hold at most this many neighbours at once.
@@ -98,6 +97,15 @@ _CHUNK_LENGTH = 1_000_000.0
 #: at most ``_WINDOW_REACH + ½`` before the map and spans ``2 _WINDOW_REACH + 2`` points.
 _WINDOW_REACH = 3.5
 _WINDOW_PAD = 10
+
+
+def _to_segment(ex, ey, dx, dy, length):
+    """Distance from the points ``(ex, ey)``, relative to a segment's start, to the segment
+    ``(dx, dy)`` of that ``length`` (a point segment where the length is 0)."""
+    ll = length ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.where(ll > 0, np.clip((ex * dx + ey * dy) / ll, 0.0, 1.0), 0.0)
+    return np.hypot(ex - t * dx, ey - t * dy)
 
 
 def _feature_transform(features: np.ndarray) -> np.ndarray:
@@ -435,7 +443,7 @@ class ClearanceMap:
         if bad.any():
             x0, y0, x1, y1 = (np.where(finite, a, -1.0) for a in (x0, y0, x1, y1))
         out = cap.copy()                       # a group without segments keeps its cap
-        length = np.hypot(x1 - x0, y1 - y0) + _FIRST_PIECE
+        length = np.hypot(x1 - x0, y1 - y0) + _PIECE
         # chunk boundaries: the first segment of a group, once the length since the
         # last boundary exceeds the budget
         starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
@@ -462,56 +470,35 @@ class ClearanceMap:
         outside = ~((np.minimum(x0, x1) > -0.5) & (np.maximum(x0, x1) < w - 0.5)
                     & (np.minimum(y0, y1) > -0.5) & (np.maximum(y0, y1) < h - 0.5))
         np.minimum.at(best, group[outside], 0.0)
-        # initial pieces of at most _FIRST_PIECE cells
-        m = np.maximum(np.ceil(length / _FIRST_PIECE), 1).astype(np.int64)
-        seg = np.repeat(np.arange(x0.size), m)
-        k = np.arange(seg.size) - np.repeat(np.cumsum(m) - m, m)
-        t0 = k / m[seg]
-        t1 = (k + 1) / m[seg]
-        queue = []
-        while seg.size:
-            settled = best <= 0.0
-            if decide:
-                settled |= best < cap - EPS
-            g = group[seg]
-            live = ~settled[g]
-            seg, t0, t1, g = seg[live], t0[live], t1[live], g[live]
-            if not seg.size:
-                break
-            tm = 0.5 * (t0 + t1)
-            half = 0.5 * (t1 - t0) * length[seg]
-            mx, my = x0[seg] + tm * dx[seg], y0[seg] + tm * dy[seg]
-            lb, ub = self._bounds(mx, my, half)
-            np.minimum.at(best, g, ub)
-            keep = lb < best[g]
-            fine = keep & (2.0 * half <= _FINE_PIECE)
-            queue.append((seg[fine], t0[fine], t1[fine], lb[fine]))
-            split = keep & ~fine
-            seg, t0, t1 = seg[split], t0[split], t1[split]
-            tm = tm[split]
-            seg = np.repeat(seg, 2)
-            t0, t1 = np.column_stack([t0, tm]).ravel(), np.column_stack([tm, t1]).ravel()
-        if not queue:
+        # pieces of at most _PIECE cells, in segment order, of the groups not yet decided
+        m = np.maximum(np.ceil(length / _PIECE), 1).astype(np.int64)
+        qs = np.repeat(np.arange(x0.size), m)
+        k = np.arange(qs.size) - np.repeat(np.cumsum(m) - m, m)
+        qt0 = k / m[qs]
+        qt1 = (k + 1) / m[qs]
+        live = ~self._settled(best, cap, decide)[group[qs]]
+        qs, qt0, qt1 = qs[live], qt0[live], qt1[live]
+        if not qs.size:
             return best
-        qs, qt0, qt1, qlb = (np.concatenate(c) for c in zip(*queue, strict=True))
-        settled = best <= 0.0
-        if decide:
-            settled |= best < cap - EPS
-        keep = (qlb < best[group[qs]]) & ~settled[group[qs]]
+        # their bounds: the upper ones lower their group's best, and a piece whose lower
+        # bound reaches that best cannot hold the minimum
+        tm = 0.5 * (qt0 + qt1)
+        half = 0.5 * (qt1 - qt0) * length[qs]
+        qlb, ub = self._bounds(x0[qs] + tm * dx[qs], y0[qs] + tm * dy[qs], half)
+        np.minimum.at(best, group[qs], ub)
+        keep = (qlb < best[group[qs]]) & ~self._settled(best, cap, decide)[group[qs]]
         qs, qt0, qt1, qlb = qs[keep], qt0[keep], qt1[keep], qlb[keep]
         if not qs.size:
             return best
         exact = np.full(x0.size, np.inf)
         radius = best[group[qs]]
         # 1. the feet of perpendiculars from the end points (the corners come next)
-        step = np.diff(qs)
-        # without bisection the pieces are in segment order: their unique values without a sort
-        s = qs[np.r_[True, step != 0]] if (step >= 0).all() else np.unique(qs)
+        s = qs[np.r_[True, qs[1:] != qs[:-1]]]          # qs is in segment order
         exact[s] = np.minimum(self._feet(x0[s], y0[s]), self._feet(x1[s], y1[s]))
         # 2. convex corners within the radius of the undecided pieces
         self._corner_min(x0, y0, dx, dy, length, qs, qt0, qt1, radius, exact)
         # 3. pieces that may touch a blocked square: the strict test decides, on the piece
-        # (at most _FINE_PIECE long, so a crossing or two) rather than the whole segment;
+        # (at most _PIECE long, so a crossing or two) rather than the whole segment;
         # every other piece keeps a clearance above its bound, so none of them touches.
         # Every term so far is a distance to a point of the blocked set, an upper bound:
         # a group it already puts at 0, or (deciding) below its cap, needs no strict test
@@ -531,6 +518,14 @@ class ClearanceMap:
             exact[ms[touch]] = 0.0
         np.minimum.at(best, group, exact)
         return best
+
+    @staticmethod
+    def _settled(best, cap, decide):
+        """Which groups are decided: at 0, or (``decide``) known to be below their cap."""
+        settled = best <= 0.0
+        if decide:
+            settled |= best < cap - EPS
+        return settled
 
     def _corner_min(self, x0, y0, dx, dy, length, qs, qt0, qt1, radius, exact):
         """Lower ``exact[s]`` to the distance from segment ``s`` to every convex corner
@@ -567,12 +562,8 @@ class ClearanceMap:
                 piece, col = np.nonzero(near)
                 v = corners[idx[piece, col]]
                 s = qs[sel[piece]]
-                ex, ey = v[:, 0] - x0[s], v[:, 1] - y0[s]
-                sdx, sdy = dx[s], dy[s]
-                ll = length[s] ** 2
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    t = np.where(ll > 0, np.clip((ex * sdx + ey * sdy) / ll, 0.0, 1.0), 0.0)
-                np.minimum.at(exact, s, np.hypot(ex - t * sdx, ey - t * sdy))
+                np.minimum.at(exact, s, _to_segment(v[:, 0] - x0[s], v[:, 1] - y0[s], dx[s],
+                                                    dy[s], length[s]))
             # pieces whose k nearest corners were all within the bound may have more
             todo = np.concatenate(more)
             k *= 4
@@ -596,21 +587,14 @@ class ClearanceMap:
         i0 = np.floor(centre[:, 1] - bound + 0.5).astype(np.int64)
         span = int(np.floor(2.0 * float(bound.max()))) + 2
         base = (i0 + pad) * gw + (j0 + pad)
-        sx, sy = x0[qs], y0[qs]
-        sdx, sdy = dx[qs], dy[qs]
-        ll = length[qs] ** 2
-        safe = np.where(ll > 0, ll, 1.0)
+        sx, sy, sdx, sdy, sl = x0[qs], y0[qs], dx[qs], dy[qs], length[qs]
         best = np.full(qs.size, np.inf)
         for di in range(span):
             for dj in range(span):
                 sel = np.flatnonzero(flat[base + (di * gw + dj)])
                 if not sel.size:
                     continue
-                ex = (j0[sel] + (dj - 0.5)) - sx[sel]
-                ey = (i0[sel] + (di - 0.5)) - sy[sel]
-                a, b = sdx[sel], sdy[sel]
-                t = np.clip((ex * a + ey * b) / safe[sel], 0.0, 1.0)
-                t[ll[sel] == 0] = 0.0
-                d = np.hypot(ex - t * a, ey - t * b)
+                d = _to_segment((j0[sel] + (dj - 0.5)) - sx[sel], (i0[sel] + (di - 0.5)) - sy[sel],
+                                sdx[sel], sdy[sel], sl[sel])
                 best[sel] = np.minimum(best[sel], d)
         np.minimum.at(exact, qs, best)

@@ -93,7 +93,58 @@ def _needs(keep: Keep | None, cat: np.ndarray, last: np.ndarray) -> np.ndarray:
 def _valid(obstacles: BlockedFeatures, keep: Keep | None, a: np.ndarray, b: np.ndarray,
            need: np.ndarray) -> np.ndarray:
     """Which segments ``a -> b`` are valid motions keeping ``need`` (exact; ``need`` > 0
-    whenever ``keep`` is given, which implies touching nothing)."""
+    whenever ``keep`` is given, which implies touching nothing).
+
+    Paths to one goal share their ways to it, and a vertex's move depends on its own path
+    alone, so many paths try the very same segment: each distinct one is checked once.
+    """
+    n = a.shape[0]
+    key = np.empty((n, 5))
+    key[:, :2], key[:, 2:4], key[:, 4] = a, b, need
+    got = _distinct(key)
+    if got is None:
+        return _check(obstacles, keep, a, b, need)
+    first, inv = got
+    return _check(obstacles, keep, a[first], b[first], need[first])[inv]
+
+
+#: Fewer rows than this go straight through; so does a batch with more than this share of
+#: distinct rows (the sort would not pay).
+_DEDUP_MIN = 64
+_DEDUP_SHARE = 0.8
+#: Odd 64-bit constants mixing a row's columns into one hash.
+_MIX = np.array([0x9E3779B97F4A7C15, 0xBF58476D1CE4E5B9, 0x94D049BB133111EB,
+                 0xD6E8FEB86659FD93, 0xA0761D6478BD642F, 0xE7037ED1A0B428DB,
+                 0x8EBC6AF09C88C6E3, 0x589965CC75374CC3, 0x1D8E4E27C47D124F,
+                 0xC2B2AE3D27D4EB4F], dtype=np.uint64)
+
+
+def _distinct(key: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The distinct rows of a float array ``(n, m)``, ``m <= 10``, bit for bit: ``(first,
+    inv)`` with ``key[first][inv]`` equal to ``key``, or ``None`` when there are few rows or
+    most are distinct.  Rows are hashed to one 64-bit word and sorted; rows whose hashes
+    clash by chance (odds of about ``n² 2⁻⁶⁴``) stay rows of their own."""
+    n, m = key.shape
+    if n < _DEDUP_MIN:
+        return None
+    bits = np.ascontiguousarray(key).view(np.uint64)
+    h = bits[:, 0] * _MIX[0]
+    for j in range(1, m):
+        h ^= (bits[:, j] + _MIX[j]) * _MIX[(j + 5) % _MIX.size]
+        h ^= h >> np.uint64(29)
+    _, first, inv = np.unique(h, return_index=True, return_inverse=True)
+    if first.size > _DEDUP_SHARE * n:
+        return None
+    inv = inv.reshape(-1)
+    clash = np.flatnonzero((bits != bits[first[inv]]).any(axis=1))
+    if clash.size:                                          # pragma: no cover - 2⁻⁶⁴ odds
+        inv = inv.copy()
+        inv[clash] = first.size + np.arange(clash.size)
+        first = np.concatenate([first, clash])
+    return first, inv
+
+
+def _check(obstacles, keep, a, b, need) -> np.ndarray:
     if keep is None:
         return segments_valid(obstacles, a[:, 0], a[:, 1], b[:, 0], b[:, 1])
     return keep.cmap.segments_clear(a[:, 0], a[:, 1], b[:, 0], b[:, 1], need)
@@ -268,11 +319,19 @@ def _relax(obstacles, keep, cat, pid, need):
     for _ in range(_RELAX_PASSES):
         moved = np.zeros(cat.shape[0])
         for parity in (0, 1):
-            v = np.flatnonzero(live & ((local % 2) == parity))
-            if v.size == 0:
+            every = np.flatnonzero(live & ((local % 2) == parity))
+            if every.size == 0:
                 continue
+            # a vertex's move depends on its neighbours, its segments' needs and whether
+            # it is pinned: paths that share the way there move it once
+            key = np.empty((every.size, 9))
+            key[:, 0:2], key[:, 2:4], key[:, 4:6] = cat[every - 1], cat[every], cat[every + 1]
+            key[:, 6], key[:, 7], key[:, 8] = need[every - 1], need[every], pinned[every]
+            got = _distinct(key)
+            v, inv = (every, None) if got is None else (every[got[0]], got[1])
+            step = np.zeros(v.size)
             if keep is not None:
-                moved[v] = _snap(obstacles, keep, cat, v, need)
+                step = _snap(obstacles, keep, cat, v, need)
             a, p, b = cat[v - 1], cat[v], cat[v + 1]
             ab = b - a
             ll = (ab * ab).sum(axis=1)
@@ -292,9 +351,11 @@ def _relax(obstacles, keep, cat, pid, need):
                     break
                 hi[act] = 0.5 * (lo[act] + hi[act])
             q = _moved(p, lo, target, pin)
-            move = q - p
-            cat[v] = q
-            moved[v] = np.maximum(moved[v], np.abs(move).max(axis=1))
+            step = np.maximum(step, np.abs(q - p).max(axis=1))
+            if inv is not None:
+                q, step = q[inv], step[inv]
+            cat[every] = q
+            moved[every] = step
         went = moved >= 1e-3
         live = inner & (went | np.r_[False, went[:-1]] | np.r_[went[1:], False])
         if not live.any():

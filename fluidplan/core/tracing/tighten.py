@@ -223,20 +223,31 @@ def centre(keep: Keep, xs: list[np.ndarray], ys: list[np.ndarray]
     y = np.concatenate(ys).astype(np.float64)
     pid = np.repeat(np.arange(len(xs)), sizes)
     first, last, _ = _ends(pid)
-    here = cmap.points(x, y)
-    v = np.flatnonzero(~first & ~last & (here < keep.prefer))
-    if v.size:
-        best = np.minimum(here[v], keep.prefer)
-        bx, by = x[v].copy(), y[v].copy()
+    inner = np.flatnonzero(~first & ~last)
+    # where a vertex goes depends on its place alone: paths that share a cell move it once
+    got = _distinct(np.stack([x[inner], y[inner]], axis=1))
+    u, inv = (inner, None) if got is None else (inner[got[0]], got[1])
+    here = cmap.points(x[u], y[u])
+    bx, by = x[u].copy(), y[u].copy()
+    low = np.flatnonzero(here < keep.prefer)
+    if low.size:
+        best = np.minimum(here[low], keep.prefer)
+        lx, ly = bx[low], by[low]
+        cx, cy = lx.copy(), ly.copy()
         angles = np.arange(8) * (np.pi / 4)
         for step in _CENTRE_STEPS:
             for ang in angles:
-                qx = x[v] + step * np.cos(ang)
-                qy = y[v] + step * np.sin(ang)
+                qx = lx + step * np.cos(ang)
+                qy = ly + step * np.sin(ang)
                 gain = np.minimum(cmap.points(qx, qy), keep.prefer)
                 better = gain > best + 1e-9
-                bx, by, best = np.where(better, qx, bx), np.where(better, qy, by), \
+                cx, cy, best = np.where(better, qx, cx), np.where(better, qy, cy), \
                     np.where(better, gain, best)
+        bx[low], by[low] = cx, cy
+    if inv is not None:
+        bx, by = bx[inv], by[inv]
+    v = inner
+    if v.size:
         moved = (bx != x[v]) | (by != y[v])
         v, bx, by = v[moved], bx[moved], by[moved]
         # a move must leave both segments valid; a vertex whose neighbour moved as well is

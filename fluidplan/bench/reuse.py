@@ -18,6 +18,11 @@ Then the whole command a user runs: ``fluidplan plan --reuse x.npz --starts
 starts.csv -o OUTDIR`` as a subprocess, CSV writing included, for growing K,
 against one Dijkstra from the goal (graph build + run): the issue-4 target is
 at most 5x at K = 1000.
+
+The same command for 1000 starts then runs on more maps (:data:`MORE_MAPS`): the
+issue-15 sizes (forest 2048² and 4096²), a 3-wide maze, two maps from the held-out
+generators (:mod:`.heldout`) and two ROS maps at their own resolution, in metres with
+their default clearance, each against its own Dijkstra.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from ..core.problem import PLANNERS, Endpoint, PlannerOptions, Problem
 from ..gallery import FAMILIES, random_free_cells
 from . import peers
 from .common import Log, centre_cell, fluidplan_exe, measure, run_process, save_map_png, workdir
+from .heldout import WILLOW, heldout_map
 from .report import Column, Section, Table, Target
 
 __all__ = ["run", "KS", "PROCESS_KS"]
@@ -53,7 +59,7 @@ def _starts(free, k, seed=SEED + 1):
 
 
 def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_KS,
-        astar_budget: float = ASTAR_BUDGET, quick: bool = False,
+        astar_budget: float = ASTAR_BUDGET, quick: bool = False, more_maps=None,
         log: Log | None = None) -> Section:
     log = log or Log(quiet=True)
     t_start = time.perf_counter()
@@ -217,6 +223,12 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
     sec.tables += _extra_tables(phases, t_phase, kp, methods, default, goals_row, second,
                                 size)
     sec.targets += _extra_targets(methods, default, goals_row, size, quick)
+    more = _more_maps(QUICK_MORE_MAPS if quick else (MORE_MAPS if more_maps is None
+                                                     else more_maps), quick, log)
+    if more:
+        sec.tables.append(_more_table(more))
+        sec.targets.append(_more_target(more, quick))
+        sec.extra["more_maps"] = more
     sec.extra.update({"phases": phases, "methods": methods, "second_goal": goals_row})
     sec.extra.update({"solve_seconds": t_solve, "solve_peak_mb": solve_mb,
                       "solve_process_seconds": sp.seconds, "astar_queries": done,
@@ -404,3 +416,114 @@ def _section(rows, prows, family, size, n_free, default, solve_proc, t_build, t_
         "columns for the marginal cost of a start once the potential exists.",
     ]
     return Section("reuse", "Reuse: one solve, K starts", intro, [t1, t2], rows, targets)
+
+
+#: ``plan --reuse`` of :data:`MORE_K` starts on more maps: ``(kind, name, size, runs)``, kind
+#: ``gallery`` (a family), ``heldout`` (:mod:`.heldout`) or ``ros`` (a ROS map as it ships,
+#: world frame; ``size`` unused).  The best of ``runs`` runs is taken.
+MORE_MAPS = (("gallery", "maze3", 1024, 2), ("gallery", "forest", 2048, 2),
+             ("gallery", "forest", 4096, 1), ("heldout", "clutter", 1024, 2),
+             ("heldout", "willow-up", 2048, 2), ("ros", "warehouse", None, 2),
+             ("ros", WILLOW, None, 2))
+QUICK_MORE_MAPS = (("gallery", "maze3", 64, 1), ("heldout", "clutter", 64, 1))
+MORE_K = 1000
+
+
+def _bench_map(kind: str, name: str, size: int | None, tmp):
+    """The map of one :data:`MORE_MAPS` entry as a :class:`.robots.BenchMap` with its file,
+    or ``None`` when its data does not ship here."""
+    from .robots import ROS_DIR, BenchMap, read_ros_map
+
+    if kind == "ros":
+        yaml_path = ROS_DIR / name / f"{name}.yaml"
+        return read_ros_map(yaml_path) if yaml_path.is_file() else None
+    free = FAMILIES[name](size, size, SEED) if kind == "gallery" else heldout_map(name, size)
+    if free is None:
+        return None
+    png = tmp / f"{name}{size}.png"
+    save_map_png(png, free)
+    return BenchMap(name=f"{name} {size}²", kind="generated", path=png, free=free)
+
+
+def _more_maps(entries, quick: bool, log: Log) -> list[dict]:
+    """``plan --reuse`` of :data:`MORE_K` starts on each map against one Dijkstra there.
+
+    The goal is the free cell of the map's largest region nearest its centre, the starts
+    random cells of that region (on a ROS map the region a robot is in); a ROS map's
+    starts and goal are in metres, and its plan keeps the default clearance.
+    """
+    from .robots import _largest_region, _write_starts
+
+    out = []
+    k_want = 10 if quick else MORE_K
+    with workdir() as tmp:
+        for kind, name, size, runs in entries:
+            m = _bench_map(kind, name, size, tmp)
+            if m is None:
+                log(f"reuse: {name}: its data does not ship here, skipped")
+                continue
+            region = _largest_region(m.free)
+            goal = centre_cell(region)
+            k = min(k_want, int(region.sum()))
+            rows, cols = random_free_cells(region, k, seed=SEED + 1)
+            gx, gy = m.to_frame(goal[1], goal[0])
+            npz = tmp / "more.npz"
+            sp = run_process(fluidplan_exe() + ["solve", str(m.path), "--goal",
+                                                f"{float(gx)!r},{float(gy)!r}", "-o", str(npz),
+                                                "-q"])
+            if sp.code != 0:
+                raise RuntimeError(f"fluidplan solve {m.path.name} failed: {sp.stderr.strip()}")
+            csv = tmp / "more_starts.csv"
+            _write_starts(csv, m, cols, rows, [f"s{i}" for i in range(k)])
+            res = tmp / "more_out"
+            best = None
+            for _ in range(runs):
+                shutil.rmtree(res, ignore_errors=True)
+                r = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
+                                                   str(csv), "-o", str(res), "-q"])
+                if r.code != 0:
+                    raise RuntimeError(f"fluidplan plan on {m.name} failed: "
+                                       f"{r.stderr.strip()}")
+                if best is None or r.seconds < best.seconds:
+                    best = r
+            summary = (res / "summary.csv").read_text(encoding="utf-8").splitlines()[1:]
+            reached = sum(1 for line in summary if line.split(",")[1] == "reached")
+            csv_mb = (res / "paths.csv").stat().st_size / 2**20
+            dij = min(sum(peers.dijkstra_from(m.free, goal)[2:]) for _ in range(runs + 1))
+            h, w = m.free.shape
+            out.append({"map": m.name, "kind": kind, "cells": f"{w} x {h}",
+                        "free_cells": int(m.free.sum()), "K": k, "seconds": best.seconds,
+                        "solve_seconds": sp.seconds, "reached": f"{reached:,}/{k:,}",
+                        "reached_n": reached, "paths_csv_mb": csv_mb,
+                        "peak_mb": best.max_rss_mb, "dijkstra": dij,
+                        "ratio": best.seconds / dij if dij > 0 else None})
+            log(f"reuse: plan --reuse on {m.name}: {best.seconds:.2f} s for {k:,} starts, "
+                f"{reached:,} reached, one Dijkstra {dij:.2f} s")
+            shutil.rmtree(res, ignore_errors=True)
+    return out
+
+
+def _more_table(more: list[dict]) -> Table:
+    cols = [Column("map", "map", "str", "left"), Column("kind", "kind", "str", "left"),
+            Column("cells", "cells", "str"), Column("free_cells", "free cells"),
+            Column("seconds", f"plan --reuse of {more[0]['K']:,} s", "s"),
+            Column("reached", "reached", "str"), Column("paths_csv_mb", "paths.csv MB", "mb"),
+            Column("peak_mb", "peak RSS MB", "mb"), Column("dijkstra", "one dijkstra s", "s"),
+            Column("ratio", "÷ dijkstra", "x")]
+    return Table("The whole `plan --reuse` command on more maps", cols, more, [
+        "As the table of the whole command above, on each map: the goal is the free cell of "
+        "its largest region nearest the centre, the starts random cells of that region "
+        "(seeded), the best of 2 runs (one at 4096²) against the best of 3 scipy Dijkstras "
+        "from the goal on that map (graph build + run).",
+        "kind: `gallery` a family the project tuned on; `heldout` a generator it did not "
+        "(`fluidplan.bench.heldout`); `ros` a ROS map as it ships, in metres, planned with "
+        "the default clearance.",
+        "On long paths the output alone is dear: paths.csv has a pose about every cell."])
+
+
+def _more_target(more: list[dict], quick: bool) -> Target:
+    return Target(f"plan --reuse of {more[0]['K']:,} starts ≤ 2x one Dijkstra on every map "
+                  "(issue 15)",
+                  "≤ 2x", "; ".join(f"{r['map']} {r['ratio']:.1f}x" for r in more),
+                  None if quick else all((r["ratio"] or 0) <= 2.0 for r in more),
+                  "fluidplan bench reuse")

@@ -68,8 +68,8 @@ KNIGHT = [((dr, dc), ((0, int(np.sign(dc))), (dr, dc - int(np.sign(dc)))) if abs
           for dr, dc in ((1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1))]
 
 
-#: The route graph is written a band of about this many cells at a time.
-_GRAPH_BAND = 65536
+#: The route graph is written a band of this many nodes at a time.
+_GRAPH_BAND = 32768
 
 
 def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
@@ -93,46 +93,48 @@ def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
     moves = [((dr, dc), STEP_LEN[k], [(dr, 0), (0, dc)] if dr and dc else [])
              for k, (dr, dc) in enumerate(MOVES)]
     moves += [(mv, float(np.hypot(*mv)), list(cross)) for mv, cross in KNIGHT]
-    # which moves leave each cell (its flat cells, per move), then the CSR matrix written in
-    # place: node i's edges are in move order from indptr[i] on, no sort
-    valid = []
-    counts = np.zeros(m, dtype=np.int64)
-    for (dr, dc), length, cross in moves:
+    # which moves leave each node (a row of flags per node), then the CSR matrix written a
+    # band of rows at a time: a row's edges in move order, as np.nonzero lists them
+    valid = np.empty((m, len(moves)), dtype=bool)
+    for k, ((dr, dc), length, cross) in enumerate(moves):
         ok = solved & at(pad, dr, dc)
         for cr, cc in cross:
             ok &= at(pad, cr, cc)
-        here = np.flatnonzero(ok)                            # solved cells, ascending
-        if move_ok is not None and here.size:
-            here = here[move_ok(here, here + dr * w + dc, length)]
-        valid.append(here)
-        counts[node[here]] += 1
+        col = ok.ravel()[cells]
+        if move_ok is not None:
+            here = np.flatnonzero(col)
+            col[here] = move_ok(cells[here], cells[here] + dr * w + dc, length)
+        valid[:, k] = col
+        del ok, col
+    counts = valid.sum(axis=1)
     itype = index_dtype(m, int(counts.sum()))
     indptr = np.zeros(m + 1, dtype=itype)
     np.cumsum(counts, out=indptr[1:])
+    del counts
     indices = np.empty(int(indptr[-1]), dtype=itype)
     data = np.empty(int(indptr[-1]))
-    filled = indptr[:-1].astype(np.int64)
-    # a band of rows at a time, every move in it, so that the writes stay in cache (all of
-    # one move at once strides through the whole matrix: 1.4x slower at 2048²)
-    band = max(_GRAPH_BAND // w, 1)
-    cuts = [np.searchsorted(v, np.arange(0, h + band, band) * w) for v in valid]
-    for k in range(len(cuts[0]) - 1):
-        for ((dr, dc), length, cross), here, cut in zip(moves, valid, cuts, strict=True):
-            here = here[cut[k]:cut[k + 1]]
-            if not here.size:
-                continue
-            src = node[here]
-            pos = filled[src]
-            filled[src] += 1
-            dst = here + dr * w + dc
-            indices[pos] = node[dst]
-            # a move pays the mean cost of the cells it passes: its ends, and the two a
-            # knight's move crosses (a diagonal only touches its side cells' shared corner)
-            crossed = cross if abs(dr) + abs(dc) == 3 else []
-            total = cflat[here] + cflat[dst]
-            for cr, cc in crossed:
-                total += cflat[here + cr * w + cc]
-            data[pos] = length * total / (2 + len(crossed))
+    offset = np.array([dr * w + dc for (dr, dc), _, _ in moves], dtype=np.int64)
+    lengths = np.array([length for _, length, _ in moves])
+    # a move pays the mean cost of the cells it passes: its ends, and the two a knight's
+    # move crosses (a diagonal only touches its side cells' shared corner)
+    knight = np.array([abs(dr) + abs(dc) == 3 for (dr, dc), _, _ in moves])
+    crossed = np.array([[cr * w + cc for cr, cc in cross] if abs(dr) + abs(dc) == 3
+                        else [0, 0] for (dr, dc), _, cross in moves], dtype=np.int64)
+    passed = np.where(knight, 4.0, 2.0)
+    for a in range(0, m, _GRAPH_BAND):
+        b = min(a + _GRAPH_BAND, m)
+        row, mv = np.nonzero(valid[a:b])
+        src = cells[a + row]
+        dst = src + offset[mv]
+        lo, hi = int(indptr[a]), int(indptr[b])
+        indices[lo:hi] = node[dst]
+        total = cflat[src] + cflat[dst]
+        kn = np.flatnonzero(knight[mv])
+        if kn.size:
+            sk, mk = src[kn], mv[kn]
+            total[kn] += cflat[sk + crossed[mk, 0]]
+            total[kn] += cflat[sk + crossed[mk, 1]]
+        data[lo:hi] = lengths[mv] * total / passed[mv]
     graph = sp.csr_matrix((data, indices, indptr), shape=(m, m))
     return cells, node, graph
 

@@ -32,19 +32,24 @@ RAMP_CELLS = 5.0
 def reference_gradient(phi: np.ndarray) -> float:
     """Median ``|∇φ|`` over solved cells (one-sided where a neighbour is not solved)."""
     solved = np.isfinite(phi)
-    if solved.sum() < 2:
+    if np.count_nonzero(solved) < 2:
         return 1.0
     p = np.where(solved, phi, np.nan)
-    gx = np.full(phi.shape, np.nan)
-    gy = np.full(phi.shape, np.nan)
-    dx = p[:, 1:] - p[:, :-1]
-    dy = p[1:, :] - p[:-1, :]
+    # each cell's larger difference to its two neighbours along an axis; a difference with
+    # an unsolved side is NaN, which fmax passes over (0 where both are)
+    g = []
     with np.errstate(invalid="ignore"):
-        gx[:, :-1] = np.abs(dx)
-        gx[:, 1:] = np.fmax(gx[:, 1:], np.abs(dx))
-        gy[:-1, :] = np.abs(dy)
-        gy[1:, :] = np.fmax(gy[1:, :], np.abs(dy))
-    g = np.hypot(np.nan_to_num(gx), np.nan_to_num(gy))[solved]
+        for axis in (1, 0):
+            a = np.abs(np.diff(p, axis=axis))
+            ga = np.zeros(phi.shape)
+            lo = (slice(None), slice(None, -1)) if axis else (slice(None, -1), slice(None))
+            hi = (slice(None), slice(1, None)) if axis else (slice(1, None), slice(None))
+            np.fmax(ga[lo], a, out=ga[lo])
+            np.fmax(ga[hi], a, out=ga[hi])
+            g.append(ga)
+            del a
+    gx, gy = g
+    g = np.hypot(gx, gy, out=gx)[solved]
     g = g[g > 0]
     return float(np.median(g)) if g.size else 1.0
 

@@ -1,19 +1,19 @@
 """The solvers' low-level pieces: scipy's compiled sparse kernels, raw CSR, dot, dtypes.
 
-This is the one module that reaches private API (``scipy.sparse._sparsetools``
-and numpy's huge-page switch).  Each use is probed once, on a tiny case, at
+This is the one module of the solvers that reaches private API
+(``scipy.sparse._sparsetools``; numpy's huge-page switch is in
+:mod:`fluidplan.core.pages`).  Each use is probed once, on a tiny case, at
 import; whatever does not load or does not give the expected numbers is
 ``None`` and the public fallback runs instead.
 """
 
 from __future__ import annotations
 
-import contextlib
-
 import numpy as np
 import scipy.sparse as sp
 
 from ..indexing import index_dtype as _index_dtype
+from ..pages import without_huge_pages
 
 __all__ = ["SPARSETOOLS", "COO_MATVEC", "Csr", "dot", "index_dtype", "entry_rows",
            "node_priority", "setup_without_huge_pages"]
@@ -178,37 +178,10 @@ class Csr:
         return sp.csr_matrix((self.data, self.indices, self.indptr), shape=(self.m, self.k))
 
 
-def _huge_page_switch():
-    """numpy's private switch for ``madvise(MADV_HUGEPAGE)`` on large arrays, or ``None``."""
-    try:
-        from numpy._core import multiarray
-    except ImportError:  # pragma: no cover - numpy < 2
-        from numpy.core import multiarray
-    get = getattr(multiarray, "_get_madvise_hugepage", None)
-    put = getattr(multiarray, "_set_madvise_hugepage", None)
-    return (get, put) if get is not None and put is not None else None
-
-
-_HUGE_PAGES = _huge_page_switch()
-
-
-@contextlib.contextmanager
 def setup_without_huge_pages():
-    """Allocate without asking for transparent huge pages, then restore numpy's setting.
+    """:func:`fluidplan.core.pages.without_huge_pages` for the multigrid setup.
 
-    The multigrid setup allocates and frees many large temporaries.  Where the
-    kernel compacts memory synchronously on a huge-page fault
-    (``/sys/kernel/mm/transparent_hugepage/defrag = madvise``), numpy's request
-    for huge pages makes the first setup of a process markedly slower
-    (docs/multigrid.md, "Setup and huge pages"); pages only change speed, never
-    a result.  The solve itself keeps numpy's default.
+    The setup allocates and frees many large temporaries; the solve itself keeps
+    numpy's default.
     """
-    switch = _HUGE_PAGES
-    previous = switch[0]() if switch is not None else None
-    if switch is not None:
-        switch[1](False)
-    try:
-        yield
-    finally:
-        if previous is not None:
-            switch[1](previous)
+    return without_huge_pages()

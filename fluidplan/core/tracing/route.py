@@ -31,6 +31,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from ..collision import EPS
 from ..indexing import index_dtype
+from ..pages import without_huge_pages
 from ..path import POSE_DECIMALS
 from .field import MOVES, STEP_LEN
 from .tighten import MARGIN
@@ -152,7 +153,11 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
     """
     h, w = solved.shape
     n = h * w
-    cells, node, graph = _cell_graph(solved, cost, move_ok)
+    # a fresh process writes hundreds of MB of new graph here: without the huge-page
+    # request it takes 2.3-2.6 s instead of 3.7-4.2 s at 2048² (where the kernel compacts
+    # memory on such a fault; see fluidplan.core.pages)
+    with without_huge_pages():
+        cells, node, graph = _cell_graph(solved, cost, move_ok)
     sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
     # the moves are symmetric, so the tree of cheapest routes *from* the sinks gives each
     # cell its predecessor, which is its next cell on its cheapest route *to* a sink

@@ -11,6 +11,12 @@ corners.  Every kept segment is a valid straight motion
 stays valid.  What a segment keeps carries :data:`MARGIN` for the rounding of
 paths.csv, except a *tight* one of a disc's lattice route, which keeps the
 radius closed with both ends written as they are (:class:`Keep`).
+
+Paths to one goal share their ways there, and what happens to a vertex depends
+on its own path alone: a batch checks each distinct segment, and moves and
+centres each distinct vertex, once (:func:`_distinct`).  Each path gets what it
+gets alone; 300 starts on a 1024² maze try about 11 times fewer distinct
+segments than segments.
 """
 
 from __future__ import annotations

@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 from fluidplan import gallery
+from fluidplan.core import pages
 from fluidplan.core.laplacian import grid_graph
 from fluidplan.core.solvers import _kernels, relative_residual
 from fluidplan.core.solvers import multigrid as mg
@@ -58,7 +59,7 @@ def test_without_scipys_private_kernels(monkeypatch):
 
 
 def test_setup_restores_numpys_huge_page_setting():
-    switch = _kernels._HUGE_PAGES
+    switch = pages._HUGE_PAGES
     if switch is None:
         pytest.skip("this numpy has no huge-page switch")
     before = switch[0]()
@@ -68,3 +69,17 @@ def test_setup_restores_numpys_huge_page_setting():
     with pytest.raises(RuntimeError), _kernels.setup_without_huge_pages():
         raise RuntimeError
     assert switch[0]() == before
+
+
+def test_the_route_graph_restores_numpys_huge_page_setting():
+    from fluidplan.core.tracing.route import route_successor
+
+    switch = pages._HUGE_PAGES
+    if switch is None:
+        pytest.skip("this numpy has no huge-page switch")
+    before = switch[0]()
+    free = gallery.rooms(40, 40, seed=3)
+    cell = tuple(int(v) for v in np.argwhere(free)[0])
+    succ, dist = route_successor(free, [cell])
+    assert switch[0]() == before
+    assert np.isfinite(dist.reshape(free.shape)[free]).sum() > free.sum() // 2

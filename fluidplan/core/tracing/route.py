@@ -252,7 +252,8 @@ class DiscRoute:
         d = cmap.field
         centres = solved & (d > radius)
         cost = route_costs(d, radius, prefer, weight)
-        cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, 0.0))
+        with without_huge_pages():          # a fresh process: see route_successor
+            cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, 0.0))
         m = cells.size
         # the gate points: lattice points (i, j) of the (2h + 1) x (2w + 1) lattice, not
         # centres, on a cell whose centre is not a node, keeping at least ``need``; the
@@ -348,8 +349,14 @@ class DiscRoute:
         gates = sp.csr_matrix((np.concatenate([np.zeros(0)] + vals),
                                (np.concatenate([np.zeros(0, np.int64)] + rows),
                                 np.concatenate([np.zeros(0, np.int64)] + cols))), shape=(k, nn))
-        full = sp.vstack([sp.csr_matrix((graph.data, graph.indices, graph.indptr),
-                                        shape=(m, nn)), gates], format="csr")
+        # the centres' rows, then the gates' (what sp.vstack gives, without its copies)
+        it = index_dtype(nn, graph.nnz + gates.nnz)
+        full = sp.csr_matrix((np.concatenate([graph.data, gates.data]),
+                              np.concatenate([graph.indices.astype(it, copy=False),
+                                              gates.indices.astype(it, copy=False)]),
+                              np.concatenate([graph.indptr.astype(it, copy=False),
+                                              (gates.indptr[1:] + graph.nnz).astype(it)])),
+                             shape=(m + k, nn))
         sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
         sink_nodes = sink_nodes[sink_nodes >= 0]
         if sink_nodes.size:

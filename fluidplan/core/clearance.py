@@ -502,21 +502,19 @@ class ClearanceMap:
         # every other piece keeps a clearance above its bound, so none of them touches.
         # Every term so far is a distance to a point of the blocked set, an upper bound:
         # a group it already puts at 0, or (deciding) below its cap, needs no strict test
+        np.minimum.at(best, group, exact)
         maybe = np.flatnonzero(qlb <= EPS)
         if maybe.size:
-            now = best.copy()
-            np.minimum.at(now, group, exact)
             g = group[qs[maybe]]
-            done = now[g] <= 0.0
+            done = best[g] <= 0.0
             if decide:
-                done |= now[g] < cap[g] - EPS
+                done |= best[g] < cap[g] - EPS
             maybe = maybe[~done]
         if maybe.size:
             ms, mt0, mt1 = qs[maybe], qt0[maybe], qt1[maybe]
             touch = ~segments_valid(self.obstacles, x0[ms] + mt0 * dx[ms], y0[ms] + mt0 * dy[ms],
                                     x0[ms] + mt1 * dx[ms], y0[ms] + mt1 * dy[ms])
-            exact[ms[touch]] = 0.0
-        np.minimum.at(best, group, exact)
+            best[group[ms[touch]]] = 0.0
         return best
 
     @staticmethod

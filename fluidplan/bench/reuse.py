@@ -514,7 +514,7 @@ def _more_table(more: list[dict]) -> Table:
         "As the table of the whole command above, on each map: the goal is the free cell of "
         "its largest region nearest the centre, the starts random cells of that region "
         "(seeded), the best of 2 runs (one at 4096²) against the best of 3 scipy Dijkstras "
-        "from the goal on that map (graph build + run).",
+        "(2 at 4096²) from the goal on that map (graph build + run).",
         "kind: `gallery` a family the project tuned on; `heldout` a generator it did not "
         "(`fluidplan.bench.heldout`); `ros` a ROS map as it ships, in metres, planned with "
         "the default clearance.",

@@ -143,7 +143,7 @@ def _distinct(key: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         return None
     inv = inv.reshape(-1)
     clash = np.flatnonzero((bits != bits[first[inv]]).any(axis=1))
-    if clash.size:                                          # pragma: no cover - 2⁻⁶⁴ odds
+    if clash.size:                                          # odds of about n² 2⁻⁶⁴
         inv = inv.copy()
         inv[clash] = first.size + np.arange(clash.size)
         first = np.concatenate([first, clash])

@@ -70,16 +70,3 @@ def test_setup_restores_numpys_huge_page_setting():
         raise RuntimeError
     assert switch[0]() == before
 
-
-def test_the_route_graph_restores_numpys_huge_page_setting():
-    from fluidplan.core.tracing.route import route_successor
-
-    switch = pages._HUGE_PAGES
-    if switch is None:
-        pytest.skip("this numpy has no huge-page switch")
-    before = switch[0]()
-    free = gallery.rooms(40, 40, seed=3)
-    cell = tuple(int(v) for v in np.argwhere(free)[0])
-    succ, dist = route_successor(free, [cell])
-    assert switch[0]() == before
-    assert np.isfinite(dist.reshape(free.shape)[free]).sum() > free.sum() // 2

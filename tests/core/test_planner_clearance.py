@@ -209,8 +209,9 @@ def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
     # width less ``width`` (0.05 to 0.95 cells to spare) reaches the goal below, keeping
     # its radius as written; a disc wider than the door by 2e-6 does not.  A disc exactly as
     # wide touches both corners: it passes only crossing the door exactly perpendicular to
-    # it, which the route does along its lattice's 16 directions: at offsets (2, 4), whose
-    # perpendicular (2, -1) is a knight's move; the others may say it is unreachable.
+    # it, which the route does along the gate lattice's 32 directions: at offsets (2, 3),
+    # (2, 4) and (2, 6), whose perpendiculars are the half-cell moves (3, -2), (2, -1) and
+    # (3, -1); at (2, 5) it may say it is unreachable.
     free = np.ones((50, 60), bool)
     free[18:20, 0:30] = False
     free[23 + shift:25 + shift, 32:60] = False
@@ -225,13 +226,50 @@ def test_a_disc_passes_every_diagonal_door_wider_than_it(shift, width):
     assert path_clearance(free, xs, ys) > radius
     (q,) = plan(solved_on(free, goal, robot_radius=0.5 * door), robots_at([start]),
                 planner=PlannerOptions(clearance=0.0))
-    if shift == 1 or q.status is Status.REACHED:
+    if shift != 2 or q.status is Status.REACHED:
         assert q.status is Status.REACHED, q.reason
         assert path_clearance(free, np.round(q.x, 3), np.round(q.y, 3)) >= 0.5 * door - TOUCH
     else:
         assert q.status is Status.UNREACHABLE
     (u,) = plan(solved_on(free, goal, robot_radius=0.5 * door + 1e-6), robots_at([start]),
                 planner=PlannerOptions(clearance=0.0))
+    assert u.status is Status.UNREACHABLE
+
+
+def _skew_door(dr: int, dc: int) -> tuple[np.ndarray, float]:
+    """Two 2-thick walls whose facing corners are ``(dr, dc)`` cells apart (rows, columns):
+    the only way from the top of the 50 x 70 room to its bottom, ``hypot(dr, dc)`` wide."""
+    free = np.ones((50, 70), bool)
+    free[18:20, 0:30] = False                   # corner at (row 19.5, col 29.5)
+    free[20 + dr:22 + dr, 30 + dc:70] = False   # corner at (19.5 + dr, 29.5 + dc)
+    return free, float(np.hypot(dr, dc))
+
+
+_SKEW_DOORS = [(2, 3), (3, 2), (2, 6), (6, 2), (4, 6), (6, 4)]
+
+
+@pytest.mark.parametrize("dr, dc, spare", [(dr, dc, spare) for dr, dc in _SKEW_DOORS
+                                           for spare in (0.02, 0.0)]
+                         + [(1, 3, 0.02), (3, 1, 0.02)])
+def test_a_disc_crosses_a_skew_door_along_its_perpendicular_with_nothing_to_spare(dr, dc,
+                                                                                spare):
+    # a door whose perpendicular is one of the gate lattice's 32 moves: a disc as wide as
+    # the door less ``spare`` reaches the goal, touching both corners at ``spare = 0``.  With
+    # only the 16 moves of the cell lattice from the gate points, each of these said
+    # "unreachable" with 0.02 cells to spare, some with 0.1 (a crossing a few degrees off the
+    # perpendicular needs about ``radius * tan^2`` of that angle to spare).  Where both
+    # offsets are odd the door's midpoint is a cell centre, whose gate has no move along
+    # the perpendicular: touching there is not guaranteed, 0.02 cells to spare is.
+    free, door = _skew_door(dr, dc)
+    radius = 0.5 * (door - spare)
+    sol = solved_on(free, (40, 20), robot_radius=radius)
+    (p,) = plan(sol, robots_at([(40.0, 8.0)]), planner=PlannerOptions(clearance=0.0))
+    assert p.status is Status.REACHED, p.reason
+    xs, ys = np.round(p.x, 3), np.round(p.y, 3)
+    assert check_path(free, xs, ys) == []
+    assert path_clearance(free, xs, ys) >= radius - TOUCH
+    (u,) = plan(solved_on(free, (40, 20), robot_radius=0.5 * door + 1e-6),
+                robots_at([(40.0, 8.0)]), planner=PlannerOptions(clearance=0.0))
     assert u.status is Status.UNREACHABLE
 
 

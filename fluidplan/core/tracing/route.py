@@ -199,8 +199,13 @@ def disc_moves(cmap, radius: float, margin: float = MARGIN):
     return ok
 
 
-#: The moves of the gate lattice (half cells): the 8 neighbours and the 8 knight's moves.
-_LATTICE_MOVES = [(0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1)]
+#: The moves of the gate lattice (half cells), each with its reverse: the 8 neighbours, the 8
+#: knight's moves and the 16 moves (1, 3) and (2, 3) and their turns, 32 directions in all.
+#: A disc with little to spare crosses a door near its perpendicular: a crossing θ off it
+#: needs about ``radius * tan²θ`` to spare: θ is at most 9.2° with 32 directions, 13.3°
+#: with 16, so the worst spare needed is about half.
+_LATTICE_MOVES = [(0, 1), (1, 0), (1, 1), (1, -1), (1, 2), (2, 1), (1, -2), (2, -1),
+                  (1, 3), (3, 1), (1, -3), (3, -1), (2, 3), (3, 2), (2, -3), (3, -2)]
 
 
 #: A gate point with a neighbour that keeps more by this fraction of their distance is on a
@@ -220,7 +225,7 @@ class DiscRoute:
     so the graph also holds every lattice point -- a square corner or an edge midpoint --
     that keeps the radius and lies on a cell whose centre does not: the gate points, along
     the border of the disc's space.  They are joined to each other and to the centres by
-    the 8 neighbour and 8 knight's moves of the half-cell lattice; every move that touches
+    the 32 moves of :data:`_LATTICE_MOVES` on the half-cell lattice; every move that touches
     a gate point is kept only where its segment keeps the radius all along (the Lipschitz
     bound, else the exact segment test), as :func:`disc_moves` does for the moves between
     centres.  A route is then a polyline that keeps the radius as it is, and the tightening

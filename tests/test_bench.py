@@ -122,6 +122,18 @@ def test_reuse_quick(cli):
     assert doc["process"] and doc["process"][0]["exit"] == 0
 
 
+def test_the_fastest_plan_run_is_one_that_succeeded():
+    from types import SimpleNamespace
+
+    from fluidplan.bench.reuse import _fastest
+
+    run = [SimpleNamespace(code=2, seconds=0.1), SimpleNamespace(code=0, seconds=0.9),
+           SimpleNamespace(code=0, seconds=0.5)]
+    assert _fastest(run) is run[2]              # not the quicker failure before it
+    failed = [SimpleNamespace(code=2, seconds=0.3), SimpleNamespace(code=1, seconds=0.1)]
+    assert _fastest(failed) is failed[0]        # all failed: the first, with its exit code
+
+
 def test_missing_peers_are_reported_as_skipped(cli, no_peers):
     assert peers.peer_status()["pyamg"].startswith("skipped")
     doc = _json(cli("bench", "scale", "--quick", "--sor-max", "0", "--json", "-q"))

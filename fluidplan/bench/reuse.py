@@ -198,14 +198,7 @@ def run(*, family: str = "forest", size: int = 1024, ks=KS, process_ks=PROCESS_K
             body = np.column_stack([s_cols[:k], s_rows[:k]])
             np.savetxt(csv, body, fmt="%d", delimiter=",", header="x,y", comments="")
             out = tmp / f"out{k}"
-            runs = PROCESS_REPEAT if k <= 1000 else 1
-            pr = None
-            for _ in range(runs):
-                shutil.rmtree(out, ignore_errors=True)
-                r = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
-                                                   str(csv), "-o", str(out), "-q"])
-                if pr is None or (r.code == 0 and r.seconds < pr.seconds):
-                    pr = r
+            pr = _fastest(_plan_runs(npz, csv, out, PROCESS_REPEAT if k <= 1000 else 1))
             size_mb = ((out / "paths.csv").stat().st_size / 2**20
                        if (out / "paths.csv").exists() else None)
             prows.append({"K": k, "seconds": pr.seconds, "exit": pr.code,
@@ -259,6 +252,23 @@ PHASES = (
 )
 PHASE_K = 1000
 METHOD_K = 20
+
+
+def _plan_runs(npz, csv, out, runs: int) -> list:
+    """``plan --reuse`` of the potential ``npz`` from the starts ``csv``, ``runs`` times, each
+    into an emptied ``out`` (the last run's files stay there)."""
+    results = []
+    for _ in range(runs):
+        shutil.rmtree(out, ignore_errors=True)
+        results.append(run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
+                                                      str(csv), "-o", str(out), "-q"]))
+    return results
+
+
+def _fastest(results: list):
+    """The fastest run that succeeded, else the first one (a failure, with its exit code)."""
+    ok = [r for r in results if r.code == 0]
+    return min(ok, key=lambda r: r.seconds) if ok else results[0]
 
 
 def _cells_length(p) -> float:
@@ -476,16 +486,12 @@ def _more_maps(entries, quick: bool, log: Log) -> list[dict]:
             csv = tmp / "more_starts.csv"
             _write_starts(csv, m, cols, rows, [f"s{i}" for i in range(k)])
             res = tmp / "more_out"
-            best = None
-            for _ in range(runs):
-                shutil.rmtree(res, ignore_errors=True)
-                r = run_process(fluidplan_exe() + ["plan", "--reuse", str(npz), "--starts",
-                                                   str(csv), "-o", str(res), "-q"])
+            results = _plan_runs(npz, csv, res, runs)
+            for r in results:
                 if r.code != 0:
                     raise RuntimeError(f"fluidplan plan on {m.name} failed: "
                                        f"{r.stderr.strip()}")
-                if best is None or r.seconds < best.seconds:
-                    best = r
+            best = _fastest(results)
             summary = (res / "summary.csv").read_text(encoding="utf-8").splitlines()[1:]
             reached = sum(1 for line in summary if line.split(",")[1] == "reached")
             csv_mb = (res / "paths.csv").stat().st_size / 2**20

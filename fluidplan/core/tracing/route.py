@@ -76,7 +76,17 @@ _GRAPH_BAND = 32768
 def _cell_graph(solved: np.ndarray, cost: np.ndarray | None, move_ok):
     """The moves between the ``solved`` cells (see :func:`route_successor`): ``(cells, node,
     graph)``, the flat cells of the nodes, the node of every flat cell (-1 where none) and
-    the CSR matrix of the moves' costs."""
+    the CSR matrix of the moves' costs.
+
+    A fresh process writes hundreds of MB of new graph here: without numpy's huge-page
+    request it takes 2.3-2.6 s instead of 3.7-4.2 s at 2048² (where the kernel compacts
+    memory on such a fault; see :mod:`fluidplan.core.pages`).
+    """
+    with without_huge_pages():
+        return _build_cell_graph(solved, cost, move_ok)
+
+
+def _build_cell_graph(solved, cost, move_ok):
     h, w = solved.shape
     n = h * w
     cost = np.ones((h, w)) if cost is None else np.asarray(cost, dtype=np.float64)
@@ -153,11 +163,7 @@ def route_successor(solved: np.ndarray, sinks: list[tuple[int, int]],
     """
     h, w = solved.shape
     n = h * w
-    # a fresh process writes hundreds of MB of new graph here: without the huge-page
-    # request it takes 2.3-2.6 s instead of 3.7-4.2 s at 2048² (where the kernel compacts
-    # memory on such a fault; see fluidplan.core.pages)
-    with without_huge_pages():
-        cells, node, graph = _cell_graph(solved, cost, move_ok)
+    cells, node, graph = _cell_graph(solved, cost, move_ok)
     sink_nodes = np.array([node[r * w + c] for r, c in sinks], dtype=np.int64)
     # the moves are symmetric, so the tree of cheapest routes *from* the sinks gives each
     # cell its predecessor, which is its next cell on its cheapest route *to* a sink
@@ -257,8 +263,7 @@ class DiscRoute:
         d = cmap.field
         centres = solved & (d > radius)
         cost = route_costs(d, radius, prefer, weight)
-        with without_huge_pages():          # a fresh process: see route_successor
-            cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, 0.0))
+        cells, node, graph = _cell_graph(centres, cost, disc_moves(cmap, radius, 0.0))
         m = cells.size
         # the gate points: lattice points (i, j) of the (2h + 1) x (2w + 1) lattice, not
         # centres, on a cell whose centre is not a node, keeping at least ``need``; the

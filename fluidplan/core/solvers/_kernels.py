@@ -1,8 +1,8 @@
 """The solvers' low-level pieces: scipy's compiled sparse kernels, raw CSR, dot, dtypes.
 
-This is the one module of the solvers that reaches private API
-(``scipy.sparse._sparsetools``; numpy's huge-page switch is in
-:mod:`fluidplan.core.pages`).  Each use is probed once, on a tiny case, at
+This is the one module of the solvers that reaches scipy's private API
+(``scipy.sparse._sparsetools``; numpy's huge-page switch, which the setup
+uses, is in :mod:`fluidplan.core.pages`).  Each use is probed once, on a tiny case, at
 import; whatever does not load or does not give the expected numbers is
 ``None`` and the public fallback runs instead.
 """
@@ -13,10 +13,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..indexing import index_dtype as _index_dtype
-from ..pages import without_huge_pages
 
 __all__ = ["SPARSETOOLS", "COO_MATVEC", "Csr", "dot", "index_dtype", "entry_rows",
-           "node_priority", "setup_without_huge_pages"]
+           "node_priority"]
 
 
 def _csr_kernels_work(st) -> bool:
@@ -176,12 +175,3 @@ class Csr:
 
     def scipy(self) -> sp.csr_matrix:
         return sp.csr_matrix((self.data, self.indices, self.indptr), shape=(self.m, self.k))
-
-
-def setup_without_huge_pages():
-    """:func:`fluidplan.core.pages.without_huge_pages` for the multigrid setup.
-
-    The setup allocates and frees many large temporaries; the solve itself keeps
-    numpy's default.
-    """
-    return without_huge_pages()

@@ -63,10 +63,12 @@ def test_setup_restores_numpys_huge_page_setting():
     if switch is None:
         pytest.skip("this numpy has no huge-page switch")
     before = switch[0]()
-    with _kernels.setup_without_huge_pages():
+    with pages.without_huge_pages():
         assert switch[0]() is False
     assert switch[0]() == before
-    with pytest.raises(RuntimeError), _kernels.setup_without_huge_pages():
+    with pytest.raises(RuntimeError), pages.without_huge_pages():
         raise RuntimeError
     assert switch[0]() == before
-
+    g = grid_graph(gallery.rooms(32, 32, seed=1))
+    mg.build_hierarchy(g.rows, g.cols, g.edges)
+    assert switch[0]() == before

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernels import Csr, index_dtype, setup_without_huge_pages
+from ...pages import without_huge_pages
+from .._kernels import Csr, index_dtype
 from .coarsen import (
     aggregate,
     aggregate_red_black,
@@ -40,7 +41,9 @@ def build_hierarchy(rows: np.ndarray, cols: np.ndarray, edges: np.ndarray,
     The graph must be connected.  ``schedule`` says how deep to build and how
     to cycle (:class:`.Schedule`; :data:`.SEED_SCHEDULE` is the seed's MAM).
     """
-    with setup_without_huge_pages():
+    # the setup allocates and frees many large temporaries: numpy's huge-page request makes
+    # it slower (docs/multigrid.md, "Setup and huge pages"); the solve keeps the default
+    with without_huge_pages():
         return _build(rows, cols, edges, schedule)
 
 
